@@ -1,0 +1,32 @@
+//! # footfall
+//!
+//! Semi-procedural locomotion after Johansen (2009): analyse a few in-place
+//! walk/run cycles offline, then at run time blend them by velocity, plant
+//! every footprint on the real terrain and bend the legs with IK.
+//!
+//! This crate holds every algorithm and no I/O: it compiles to native and to
+//! `wasm32-unknown-unknown`, and everything in it is deterministic.
+//!
+//! Modules follow the method (see `SPEC.md` beside the project):
+//! - [`skeleton`], [`pose`], [`clip`]: joints, local/model transforms,
+//!   keyframe sampling.
+//! - [`import`]: glTF/GLB and BVH files into a [`Model`].
+//! - [`export`]: a [`Model`] written as GLB.
+//! - [`demo`]: built-in characters whose gaits we generate, with their
+//!   ground truth.
+
+pub mod clip;
+
+mod error;
+
+pub mod model;
+pub mod pose;
+pub mod skeleton;
+mod transform;
+
+pub use clip::{Clip, Interpolation, Property, Track, Wrap};
+pub use error::Error;
+pub use model::{Attachment, Image, Material, Mesh, Model, Skin};
+pub use pose::{model_space, ModelSpace, Pose};
+pub use skeleton::{Joint, JointIndex, Skeleton};
+pub use transform::Transform;
