@@ -126,7 +126,11 @@ impl Track {
                         what()
                     )));
                 }
-                q.iter_mut().for_each(|c| *c /= len);
+                // Leave unit quaternions bit-exact so that importing what we
+                // exported reproduces it; fix only real drift.
+                if (len - 1.0).abs() > UNIT_TOLERANCE {
+                    q.iter_mut().for_each(|c| *c /= len);
+                }
             }
         }
         Ok(Self {
@@ -230,6 +234,20 @@ impl Track {
                 }
             }
         }
+    }
+}
+
+/// How far from 1 a quaternion's length may be before we renormalise it
+/// (a few ulps of f32 rounding, far below anything visible).
+const UNIT_TOLERANCE: f32 = 1e-5;
+
+/// Normalises `q` unless it is already unit to within rounding, so that
+/// already-normalised data passes through bit-exact.
+pub(crate) fn renormalize(q: Quat) -> Quat {
+    if (q.length() - 1.0).abs() > UNIT_TOLERANCE {
+        q.normalize()
+    } else {
+        q
     }
 }
 

@@ -16,8 +16,11 @@
 //!   ground truth.
 
 pub mod clip;
+pub mod demo;
 
 mod error;
+pub mod export;
+pub mod import;
 
 pub mod model;
 pub mod pose;

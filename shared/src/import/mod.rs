@@ -1,0 +1,10 @@
+//! Files into a [`Model`](crate::Model): glTF 2.0 / GLB (with the `gltf`
+//! crate) and BVH motion capture (our own parser).
+//!
+//! Importers never trust sizes in the file: every count is checked against
+//! the bytes actually present before anything is allocated, and every
+//! failure is a typed [`Error`](crate::Error) naming the culprit.
+
+mod accessor;
+pub mod bvh;
+pub mod gltf;
