@@ -1,19 +1,19 @@
 //! glTF 2.0 / GLB import.
 //!
 //! What becomes the [`Skeleton`]: every joint of every skin, every ancestor
-//! of those joints (so a root node carrying a Z-up→Y-up rotation or a
-//! 0.01 unit scale is part of the hierarchy, and model space *is* scene
-//! space: +Y up, +Z forward, metres, as glTF defines), and every node below
-//! them that carries a rigid mesh or is animated. Several skins over one
-//! armature share those joints. Skinned mesh nodes' own transforms are
-//! ignored, as the glTF spec requires.
+//! of those joints (so a root node carrying a Z-up→Y-up rotation or a unit
+//! scale is part of the hierarchy and model space *is* scene space: +Y up,
+//! +Z forward, metres, as glTF defines), and every node below them that
+//! carries a rigid mesh or is animated. Several skins over one armature
+//! share those joints. Skinned mesh nodes' own transforms are ignored, as
+//! the glTF spec requires.
 //!
-//! The JSON and container are parsed and validated by the `gltf` crate;
-//! buffer data is read by our own bounds-checked [`accessor`](super::accessor)
-//! code. Morph targets and extra texture coordinate / joint sets are not
-//! imported.
+//! The `gltf` crate parses the container and JSON and runs its validation;
+//! everything after that reads the plain JSON structs with our own checks
+//! (see [`accessor`](super::accessor) for why). Morph targets and second
+//! texture-coordinate / joint sets are not imported.
 
-use super::accessor::{read_f32, read_u32, Buffers};
+use super::accessor::{usize_of, Source};
 use crate::{
     skeleton::{JointIndex, MAX_JOINTS},
     Attachment, Clip, Error, Image, Interpolation, Joint, Material, Mesh, Model, Property,
@@ -21,7 +21,7 @@ use crate::{
 };
 use base64::Engine;
 use glam::{Mat4, Quat, Vec2, Vec3};
-use gltf::accessor::Dimensions;
+use gltf::json::{self, accessor::Type, validation::Checked};
 use std::borrow::Cow;
 
 /// Imports a self-contained glTF or GLB (embedded or data-URI buffers and
@@ -31,33 +31,34 @@ pub fn import_slice(bytes: &[u8]) -> Result<Model, Error> {
 }
 
 /// Imports glTF or GLB; `resolve` loads external URIs (relative paths as
-/// written in the file), returning `None` when a file is missing.
+/// written in the file, percent-decoded), returning `None` when a file is
+/// missing.
 pub fn import(
     bytes: &[u8],
     resolve: &mut dyn FnMut(&str) -> Option<Vec<u8>>,
 ) -> Result<Model, Error> {
-    check_glb_header(bytes)?;
-    let gltf = gltf::Gltf::from_slice(bytes).map_err(|e| Error::GltfFormat(e.to_string()))?;
-    let doc = &gltf.document;
-    let buffers = load_buffers(doc, gltf.blob.as_deref(), resolve)?;
+    let (json, blob) = parse(bytes)?;
+    let src = Source {
+        json: &json,
+        buffers: load_buffers(&json, blob.as_deref(), resolve)?,
+    };
+    let tree = NodeTree::new(&json)?;
+    let included = tree.included(&json)?;
+    let skeleton = build_skeleton(&json, &tree, &included)?;
 
-    let nodes = NodeTree::new(doc)?;
-    let included = nodes.included(doc)?;
-    let skeleton = build_skeleton(doc, &nodes, &included)?;
-    let joint_of = |node: usize| included.joint_of[node];
-
-    let skins = doc
-        .skins()
-        .map(|s| read_skin(&s, &buffers, &joint_of))
+    let skins = json
+        .skins
+        .iter()
+        .enumerate()
+        .map(|(i, s)| read_skin(&src, i, s, &included.joint_of))
         .collect::<Result<Vec<_>, _>>()?;
-    let clips = read_clips(doc, &buffers, &skeleton, &joint_of)?;
+    let clips = read_clips(&src, &skeleton, &included.joint_of)?;
     if clips.is_empty() {
         return Err(Error::NoAnimation);
     }
-    let images = read_images(doc, &buffers, resolve)?;
-    let materials = doc.materials().map(read_material).collect();
-    let meshes = read_meshes(doc, &buffers, &nodes, &skins, &joint_of)?;
-
+    let images = read_images(&src, resolve)?;
+    let materials = read_materials(&json)?;
+    let meshes = read_meshes(&src, &tree, &included.joint_of, &skins, materials.len())?;
     Ok(Model {
         skeleton,
         clips,
@@ -66,6 +67,18 @@ pub fn import(
         materials,
         images,
     })
+}
+
+/// Container, JSON and the `gltf` crate's validation, plus checks for the
+/// holes in that validation.
+fn parse(bytes: &[u8]) -> Result<(json::Root, Option<Vec<u8>>), Error> {
+    check_glb_header(bytes)?;
+    let fmt = |e: gltf::Error| Error::GltfFormat(e.to_string());
+    let raw = gltf::Gltf::from_slice_without_validation(bytes).map_err(fmt)?;
+    let json = raw.document.into_json();
+    check_what_validation_assumes(&json)?;
+    let document = gltf::Document::from_json(json).map_err(fmt)?;
+    Ok((document.into_json(), raw.blob))
 }
 
 /// The `gltf` crate subtracts the header size from the declared length
@@ -90,45 +103,57 @@ fn check_glb_header(bytes: &[u8]) -> Result<(), Error> {
     Ok(())
 }
 
+/// The one spot where the `gltf` crate's validation itself indexes without
+/// a bounds check: a primitive's POSITION accessor.
+fn check_what_validation_assumes(json: &json::Root) -> Result<(), Error> {
+    for (mi, mesh) in json.meshes.iter().enumerate() {
+        for (pi, prim) in mesh.primitives.iter().enumerate() {
+            for acc in prim.attributes.values() {
+                if acc.value() >= json.accessors.len() {
+                    return Err(Error::Mesh {
+                        index: mi,
+                        name: mesh.name.clone(),
+                        reason: format!(
+                            "primitive {pi} refers to accessor {}, but there are {}",
+                            acc.value(),
+                            json.accessors.len()
+                        ),
+                    });
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
 fn load_buffers<'a>(
-    doc: &gltf::Document,
+    json: &json::Root,
     blob: Option<&'a [u8]>,
     resolve: &mut dyn FnMut(&str) -> Option<Vec<u8>>,
-) -> Result<Buffers<'a>, Error> {
-    let mut data = Vec::new();
-    for b in doc.buffers() {
-        let bytes: Cow<[u8]> = match b.source() {
-            gltf::buffer::Source::Bin => Cow::Borrowed(blob.ok_or_else(|| Error::Buffer {
-                index: b.index(),
-                reason: "refers to the GLB binary chunk, but the file has none".into(),
-            })?),
-            gltf::buffer::Source::Uri(uri) => {
-                Cow::Owned(load_uri(uri, resolve).map_err(|reason| Error::Buffer {
-                    index: b.index(),
-                    reason,
-                })?)
-            }
+) -> Result<Vec<Cow<'a, [u8]>>, Error> {
+    let mut data = Vec::with_capacity(json.buffers.len().min(64));
+    for (index, b) in json.buffers.iter().enumerate() {
+        let berr = |reason: String| Error::Buffer { index, reason };
+        let bytes: Cow<[u8]> = match &b.uri {
+            None => Cow::Borrowed(
+                blob.ok_or_else(|| berr("refers to the GLB binary chunk, but there is none".into()))?,
+            ),
+            Some(uri) => Cow::Owned(load_uri(uri, resolve).map_err(berr)?),
         };
-        if bytes.len() < b.length() {
-            return Err(Error::Buffer {
-                index: b.index(),
-                reason: format!(
-                    "declares {} bytes but only {} are present",
-                    b.length(),
-                    bytes.len()
-                ),
-            });
+        let declared = usize_of(b.byte_length.0);
+        if bytes.len() < declared {
+            return Err(berr(format!(
+                "declares {declared} bytes but only {} are present",
+                bytes.len()
+            )));
         }
         data.push(bytes);
     }
-    Ok(Buffers { data })
+    Ok(data)
 }
 
 /// Loads a data URI (base64) or asks the resolver for an external file.
-fn load_uri(
-    uri: &str,
-    resolve: &mut dyn FnMut(&str) -> Option<Vec<u8>>,
-) -> Result<Vec<u8>, String> {
+fn load_uri(uri: &str, resolve: &mut dyn FnMut(&str) -> Option<Vec<u8>>) -> Result<Vec<u8>, String> {
     if let Some(rest) = uri.strip_prefix("data:") {
         let (_, payload) = rest
             .split_once(";base64,")
@@ -161,10 +186,10 @@ fn percent_decode(s: &str) -> String {
     String::from_utf8_lossy(&out).into_owned()
 }
 
-fn node_err(node: &gltf::Node, reason: impl Into<String>) -> Error {
+fn node_err(json: &json::Root, index: usize, reason: impl Into<String>) -> Error {
     Error::Node {
-        index: node.index(),
-        name: node.name().map(str::to_owned),
+        index,
+        name: json.nodes.get(index).and_then(|n| n.name.clone()),
         reason: reason.into(),
     }
 }
@@ -176,41 +201,66 @@ struct NodeTree {
 }
 
 impl NodeTree {
-    fn new(doc: &gltf::Document) -> Result<Self, Error> {
-        let n = doc.nodes().len();
+    fn new(json: &json::Root) -> Result<Self, Error> {
+        let n = json.nodes.len();
         let mut parent = vec![None; n];
         let mut children = vec![Vec::new(); n];
-        for node in doc.nodes() {
-            for child in node.children() {
-                let c = child.index();
-                if c == node.index() {
-                    return Err(node_err(&node, "is its own child"));
+        for (i, node) in json.nodes.iter().enumerate() {
+            for c in node.children.iter().flatten().map(|c| c.value()) {
+                if c >= n {
+                    return Err(node_err(json, i, format!("has child {c}, but there are {n} nodes")));
+                }
+                if c == i {
+                    return Err(node_err(json, i, "is its own child"));
                 }
                 if let Some(p) = parent[c] {
-                    return Err(node_err(
-                        &child,
-                        format!("has two parents (nodes {p} and {})", node.index()),
-                    ));
+                    return Err(node_err(json, c, format!("has two parents (nodes {p} and {i})")));
                 }
-                parent[c] = Some(node.index());
-                children[node.index()].push(c);
+                parent[c] = Some(i);
+                children[i].push(c);
             }
         }
-        // Every node must reach a root within n steps, or the graph has a
-        // cycle (which one-parent-per-node alone does not rule out).
+        // With one parent per node, a cycle is what never reaches a root.
+        // Walk up from every node, marking nodes known to reach one.
+        let mut rooted = vec![false; n];
         for start in 0..n {
+            let mut path = Vec::new();
             let mut cur = start;
-            let mut steps = 0;
-            while let Some(p) = parent[cur] {
-                cur = p;
-                steps += 1;
-                if steps > n {
-                    let node = doc.nodes().nth(start).expect("index in range");
-                    return Err(node_err(&node, "is part of a cycle in the node hierarchy"));
+            while !rooted[cur] {
+                path.push(cur);
+                match parent[cur] {
+                    Some(p) if path.len() <= n => cur = p,
+                    Some(_) => {
+                        return Err(node_err(json, start, "is part of a cycle in the node hierarchy"))
+                    }
+                    None => break,
                 }
             }
+            path.into_iter().for_each(|p| rooted[p] = true);
         }
         Ok(Self { parent, children })
+    }
+
+    /// Marks `node` and its ancestors up to an already kept node.
+    fn keep_with_ancestors(&self, node: usize, keep: &mut [bool]) {
+        let mut cur = Some(node);
+        while let Some(c) = cur {
+            if keep[c] {
+                break;
+            }
+            keep[c] = true;
+            cur = self.parent[c];
+        }
+    }
+
+    fn has_kept_ancestor(&self, mut node: usize, keep: &[bool]) -> bool {
+        while let Some(p) = self.parent[node] {
+            if keep[p] {
+                return true;
+            }
+            node = p;
+        }
+        false
     }
 }
 
@@ -223,55 +273,37 @@ struct Included {
 }
 
 impl NodeTree {
-    fn included(&self, doc: &gltf::Document) -> Result<Included, Error> {
+    fn included(&self, json: &json::Root) -> Result<Included, Error> {
         let n = self.parent.len();
         let mut keep = vec![false; n];
-        let mut any_joint = false;
-        for skin in doc.skins() {
-            for j in skin.joints() {
-                any_joint = true;
-                let mut cur = Some(j.index());
-                while let Some(c) = cur {
-                    if keep[c] {
-                        break;
-                    }
-                    keep[c] = true;
-                    cur = self.parent[c];
+        for (si, skin) in json.skins.iter().enumerate() {
+            for j in &skin.joints {
+                if j.value() >= n {
+                    return Err(Error::GltfFormat(format!(
+                        "skin {si} names joint node {}, but there are {n} nodes",
+                        j.value()
+                    )));
                 }
+                self.keep_with_ancestors(j.value(), &mut keep);
             }
         }
-        if !any_joint {
+        if !keep.contains(&true) {
             return Err(Error::NoSkin);
         }
         // Rigid meshes and animated helper nodes below the armature ride
         // along with it: keep them and the path up to a kept node.
         let mut animated = vec![false; n];
-        for a in doc.animations() {
-            for ch in a.channels() {
-                animated[ch.target().node().index()] = true;
+        for a in &json.animations {
+            for ch in &a.channels {
+                if let Some(x) = animated.get_mut(ch.target.node.value()) {
+                    *x = true;
+                }
             }
         }
-        let below_kept = |mut c: usize, keep: &[bool]| {
-            while let Some(p) = self.parent[c] {
-                if keep[p] {
-                    return true;
-                }
-                c = p;
-            }
-            false
-        };
-        for node in doc.nodes() {
-            let i = node.index();
-            let rigid_mesh = node.mesh().is_some() && node.skin().is_none();
-            if !keep[i] && (rigid_mesh || animated[i]) && below_kept(i, &keep) {
-                let mut cur = Some(i);
-                while let Some(c) = cur {
-                    if keep[c] {
-                        break;
-                    }
-                    keep[c] = true;
-                    cur = self.parent[c];
-                }
+        for (i, node) in json.nodes.iter().enumerate() {
+            let rigid_mesh = node.mesh.is_some() && node.skin.is_none();
+            if !keep[i] && (rigid_mesh || animated[i]) && self.has_kept_ancestor(i, &keep) {
+                self.keep_with_ancestors(i, &mut keep);
             }
         }
         // Depth-first from the roots, children in file order: parents
@@ -283,13 +315,12 @@ impl NodeTree {
             .collect();
         while let Some(i) = stack.pop() {
             order.push(i);
+            if order.len() > MAX_JOINTS {
+                return Err(Error::GltfFormat(format!(
+                    "the skeleton would have more than {MAX_JOINTS} joints"
+                )));
+            }
             stack.extend(self.children[i].iter().rev().filter(|&&c| keep[c]));
-        }
-        if order.len() > MAX_JOINTS {
-            return Err(Error::GltfFormat(format!(
-                "the skeleton would have {} joints, more than the limit of {MAX_JOINTS}",
-                order.len()
-            )));
         }
         let mut joint_of = vec![None; n];
         for (j, &node) in order.iter().enumerate() {
@@ -299,17 +330,21 @@ impl NodeTree {
     }
 }
 
-fn node_transform(node: &gltf::Node) -> Result<Transform, Error> {
-    let (t, r, s) = node.transform().decomposed();
-    let x = Transform {
-        translation: Vec3::from(t),
-        rotation: Quat::from_array(r),
-        scale: Vec3::from(s),
+fn node_transform(json: &json::Root, index: usize) -> Result<Transform, Error> {
+    let node = &json.nodes[index];
+    let x = match node.matrix {
+        Some(m) => Transform::from_affine(&glam::Affine3A::from_mat4(Mat4::from_cols_array(&m))),
+        None => Transform {
+            translation: node.translation.map_or(Vec3::ZERO, Vec3::from),
+            rotation: node.rotation.map_or(Quat::IDENTITY, |r| Quat::from_array(r.0)),
+            scale: node.scale.map_or(Vec3::ONE, Vec3::from),
+        },
     };
     if !x.is_finite() || x.rotation.length_squared() < 1e-6 {
         return Err(node_err(
-            node,
-            "has a non-finite or degenerate transform (zero scale or NaN)",
+            json,
+            index,
+            "has a non-finite or degenerate transform (NaN, or zero scale or rotation)",
         ));
     }
     Ok(Transform {
@@ -318,21 +353,15 @@ fn node_transform(node: &gltf::Node) -> Result<Transform, Error> {
     })
 }
 
-fn build_skeleton(
-    doc: &gltf::Document,
-    nodes: &NodeTree,
-    included: &Included,
-) -> Result<Skeleton, Error> {
-    let all: Vec<gltf::Node> = doc.nodes().collect();
+fn build_skeleton(json: &json::Root, tree: &NodeTree, included: &Included) -> Result<Skeleton, Error> {
     let mut used_names = std::collections::HashSet::new();
     let mut joints = Vec::with_capacity(included.order.len());
     for &i in &included.order {
-        let node = &all[i];
         // Names must be unique: rig files refer to joints by name.
-        let base = node
-            .name()
+        let base = json.nodes[i]
+            .name
+            .clone()
             .filter(|n| !n.is_empty())
-            .map(str::to_owned)
             .unwrap_or_else(|| format!("node{i}"));
         let name = if used_names.contains(&base) {
             format!("{base}#{i}")
@@ -342,32 +371,33 @@ fn build_skeleton(
         used_names.insert(name.clone());
         joints.push(Joint {
             name,
-            parent: nodes.parent[i].and_then(|p| included.joint_of[p]),
-            rest: node_transform(node)?,
+            parent: tree.parent[i].and_then(|p| included.joint_of[p]),
+            rest: node_transform(json, i)?,
         });
     }
     Skeleton::new(joints)
 }
 
 fn read_skin(
-    skin: &gltf::Skin,
-    buffers: &Buffers,
-    joint_of: &dyn Fn(usize) -> Option<JointIndex>,
+    src: &Source,
+    index: usize,
+    skin: &json::Skin,
+    joint_of: &[Option<JointIndex>],
 ) -> Result<Skin, Error> {
     let joints: Vec<JointIndex> = skin
-        .joints()
-        .map(|j| joint_of(j.index()).expect("skin joints are always included"))
+        .joints
+        .iter()
+        .map(|j| joint_of[j.value()].expect("skin joints are always included"))
         .collect();
-    let inverse_bind = match skin.inverse_bind_matrices() {
+    let inverse_bind = match skin.inverse_bind_matrices {
         Some(acc) => {
-            let m = read_f32(&acc, buffers, &[Dimensions::Mat4], "inverse bind matrices")?;
+            let m = src.floats(acc.value(), &[Type::Mat4], "inverse bind matrices")?;
             if m.len() / 16 < joints.len() {
                 return Err(Error::Accessor {
-                    index: acc.index(),
-                    name: acc.name().map(str::to_owned),
+                    index: acc.value(),
+                    name: None,
                     reason: format!(
-                        "skin {} has {} joints but only {} inverse bind matrices",
-                        skin.index(),
+                        "skin {index} has {} joints but only {} inverse bind matrices",
                         joints.len(),
                         m.len() / 16
                     ),
@@ -381,55 +411,55 @@ fn read_skin(
         None => vec![Mat4::IDENTITY; joints.len()],
     };
     Ok(Skin {
-        name: skin.name().map(str::to_owned),
+        name: skin.name.clone(),
         joints,
         inverse_bind,
     })
 }
 
 fn read_clips(
-    doc: &gltf::Document,
-    buffers: &Buffers,
+    src: &Source,
     skeleton: &Skeleton,
-    joint_of: &dyn Fn(usize) -> Option<JointIndex>,
+    joint_of: &[Option<JointIndex>],
 ) -> Result<Vec<Clip>, Error> {
+    use json::animation::{Interpolation as I, Property as P};
     let mut clips: Vec<Clip> = Vec::new();
-    for anim in doc.animations() {
+    for (ai, anim) in src.json.animations.iter().enumerate() {
         let aerr = |reason: String| Error::Animation {
-            index: anim.index(),
-            name: anim.name().map(str::to_owned),
+            index: ai,
+            name: anim.name.clone(),
             reason,
         };
         let mut tracks = Vec::new();
-        for (ci, ch) in anim.channels().enumerate() {
-            let property = match ch.target().property() {
-                gltf::animation::Property::Translation => Property::Translation,
-                gltf::animation::Property::Rotation => Property::Rotation,
-                gltf::animation::Property::Scale => Property::Scale,
-                gltf::animation::Property::MorphTargetWeights => continue,
+        for (ci, ch) in anim.channels.iter().enumerate() {
+            let property = match ch.target.path {
+                Checked::Valid(P::Translation) => Property::Translation,
+                Checked::Valid(P::Rotation) => Property::Rotation,
+                Checked::Valid(P::Scale) => Property::Scale,
+                Checked::Valid(P::MorphTargetWeights) => continue,
+                Checked::Invalid => return Err(aerr(format!("channel {ci} has an unknown target path"))),
             };
-            let Some(joint) = joint_of(ch.target().node().index()) else {
-                continue;
+            let node = ch.target.node.value();
+            let Some(joint) = joint_of.get(node).ok_or_else(|| {
+                aerr(format!("channel {ci} targets node {node}, which does not exist"))
+            })?
+            else {
+                continue; // a node outside the character (a camera, a prop)
             };
-            let sampler = ch.sampler();
-            let interpolation = match sampler.interpolation() {
-                gltf::animation::Interpolation::Step => Interpolation::Step,
-                gltf::animation::Interpolation::Linear => Interpolation::Linear,
-                gltf::animation::Interpolation::CubicSpline => Interpolation::CubicSpline,
+            let sampler = anim
+                .samplers
+                .get(ch.sampler.value())
+                .ok_or_else(|| aerr(format!("channel {ci} uses a missing sampler")))?;
+            let interpolation = match sampler.interpolation {
+                Checked::Valid(I::Step) => Interpolation::Step,
+                Checked::Valid(I::Linear) => Interpolation::Linear,
+                Checked::Valid(I::CubicSpline) => Interpolation::CubicSpline,
+                Checked::Invalid => return Err(aerr(format!("channel {ci} has an unknown interpolation"))),
             };
-            let times = read_f32(
-                &sampler.input(),
-                buffers,
-                &[Dimensions::Scalar],
-                "animation input",
-            )?;
-            let dims = if property == Property::Rotation {
-                Dimensions::Vec4
-            } else {
-                Dimensions::Vec3
-            };
-            let values = read_f32(&sampler.output(), buffers, &[dims], "animation output")?;
-            let track = Track::new(joint, property, interpolation, times, values)
+            let times = src.floats(sampler.input.value(), &[Type::Scalar], "animation input")?;
+            let dims = if property == Property::Rotation { Type::Vec4 } else { Type::Vec3 };
+            let values = src.floats(sampler.output.value(), &[dims], "animation output")?;
+            let track = Track::new(*joint, property, interpolation, times, values)
                 .map_err(|e| aerr(format!("channel {ci}: {e}")))?;
             tracks.push(track);
         }
@@ -437,12 +467,12 @@ fn read_clips(
             continue; // e.g. an animation of morph weights only
         }
         let base = anim
-            .name()
+            .name
+            .clone()
             .filter(|n| !n.is_empty())
-            .map(str::to_owned)
-            .unwrap_or_else(|| format!("animation{}", anim.index()));
+            .unwrap_or_else(|| format!("animation{ai}"));
         let name = if clips.iter().any(|c| c.name == base) {
-            format!("{base}#{}", anim.index())
+            format!("{base}#{ai}")
         } else {
             base
         };
@@ -451,57 +481,78 @@ fn read_clips(
     Ok(clips)
 }
 
-fn read_material(m: gltf::Material) -> Material {
-    let pbr = m.pbr_metallic_roughness();
-    Material {
-        name: m.name().map(str::to_owned),
-        base_color: pbr.base_color_factor(),
-        base_color_texture: pbr
-            .base_color_texture()
-            .map(|t| t.texture().source().index()),
-    }
+fn read_materials(json: &json::Root) -> Result<Vec<Material>, Error> {
+    json.materials
+        .iter()
+        .enumerate()
+        .map(|(i, m)| {
+            let pbr = &m.pbr_metallic_roughness;
+            let texture = match &pbr.base_color_texture {
+                None => None,
+                Some(info) => {
+                    let t = json.textures.get(info.index.value()).ok_or_else(|| {
+                        Error::GltfFormat(format!("material {i} uses missing texture {}", info.index.value()))
+                    })?;
+                    if t.source.value() >= json.images.len() {
+                        return Err(Error::GltfFormat(format!(
+                            "texture {} uses missing image {}",
+                            info.index.value(),
+                            t.source.value()
+                        )));
+                    }
+                    Some(t.source.value())
+                }
+            };
+            let base_color = pbr.base_color_factor.0;
+            if base_color.iter().any(|c| !c.is_finite()) {
+                return Err(Error::GltfFormat(format!("material {i} has a non-finite base colour")));
+            }
+            Ok(Material {
+                name: m.name.clone(),
+                base_color,
+                base_color_texture: texture,
+            })
+        })
+        .collect()
 }
 
 fn read_images(
-    doc: &gltf::Document,
-    buffers: &Buffers,
+    src: &Source,
     resolve: &mut dyn FnMut(&str) -> Option<Vec<u8>>,
 ) -> Result<Vec<Image>, Error> {
     let mut images = Vec::new();
-    for img in doc.images() {
-        let (bytes, mime) = match img.source() {
-            gltf::image::Source::View { view, mime_type } => {
-                let data = &buffers.data[view.buffer().index()];
-                let end = view.offset().checked_add(view.length());
-                let bytes = match end {
-                    Some(end) if end <= data.len() => data[view.offset()..end].to_vec(),
-                    _ => {
-                        return Err(Error::Buffer {
-                            index: view.buffer().index(),
-                            reason: format!(
-                                "image {} lies outside the buffer (view {})",
-                                img.index(),
-                                view.index()
-                            ),
-                        })
-                    }
-                };
-                (bytes, mime_type.to_owned())
+    for (i, img) in src.json.images.iter().enumerate() {
+        let ierr = |reason: String| Error::GltfFormat(format!("image {i}: {reason}"));
+        let bytes = match (&img.buffer_view, &img.uri) {
+            (Some(view), _) => {
+                let v = src
+                    .json
+                    .buffer_views
+                    .get(view.value())
+                    .ok_or_else(|| ierr(format!("missing buffer view {}", view.value())))?;
+                let data = src
+                    .buffers
+                    .get(v.buffer.value())
+                    .ok_or_else(|| ierr(format!("missing buffer {}", v.buffer.value())))?;
+                let off = usize_of(v.byte_offset.map_or(0, |o| o.0));
+                let len = usize_of(v.byte_length.0);
+                match off.checked_add(len) {
+                    Some(end) if end <= data.len() => data[off..end].to_vec(),
+                    _ => return Err(ierr(format!("buffer view {} lies outside its buffer", view.value()))),
+                }
             }
-            gltf::image::Source::Uri { uri, mime_type } => {
-                let bytes = load_uri(uri, resolve).map_err(|reason| {
-                    Error::GltfFormat(format!("image {}: {reason}", img.index()))
-                })?;
-                let mime = mime_type
-                    .map(str::to_owned)
-                    .or_else(|| sniff_image(&bytes).map(str::to_owned))
-                    .unwrap_or_else(|| "application/octet-stream".to_owned());
-                (bytes, mime)
-            }
+            (None, Some(uri)) => load_uri(uri, resolve).map_err(ierr)?,
+            (None, None) => return Err(ierr("has neither a buffer view nor a URI".into())),
         };
+        let mime_type = img
+            .mime_type
+            .as_ref()
+            .map(|m| m.0.clone())
+            .or_else(|| sniff_image(&bytes).map(str::to_owned))
+            .unwrap_or_else(|| "application/octet-stream".to_owned());
         images.push(Image {
-            name: img.name().map(str::to_owned),
-            mime_type: mime,
+            name: img.name.clone(),
+            mime_type,
             bytes,
         });
     }
@@ -519,34 +570,40 @@ fn sniff_image(bytes: &[u8]) -> Option<&'static str> {
 }
 
 fn read_meshes(
-    doc: &gltf::Document,
-    buffers: &Buffers,
-    nodes: &NodeTree,
+    src: &Source,
+    tree: &NodeTree,
+    joint_of: &[Option<JointIndex>],
     skins: &[Skin],
-    joint_of: &dyn Fn(usize) -> Option<JointIndex>,
+    material_count: usize,
 ) -> Result<Vec<Mesh>, Error> {
+    let json = src.json;
     let mut out = Vec::new();
-    for node in doc.nodes() {
-        let Some(mesh) = node.mesh() else { continue };
-        let attachment = match (node.skin(), joint_of(node.index())) {
-            (Some(s), _) => Attachment::Skin(s.index()),
+    for (ni, node) in json.nodes.iter().enumerate() {
+        let Some(mesh_index) = node.mesh.map(|m| m.value()) else { continue };
+        let mesh = json
+            .meshes
+            .get(mesh_index)
+            .ok_or_else(|| node_err(json, ni, format!("uses missing mesh {mesh_index}")))?;
+        let attachment = match (node.skin, joint_of[ni]) {
+            (Some(s), _) if s.value() < skins.len() => Attachment::Skin(s.value()),
+            (Some(s), _) => return Err(node_err(json, ni, format!("uses missing skin {}", s.value()))),
             (None, Some(j)) => Attachment::Joint(j),
-            (None, None) => Attachment::Static(world_matrix(doc, nodes, node.index())?),
+            (None, None) => Attachment::Static(world_matrix(json, tree, ni)?),
         };
-        for prim in mesh.primitives() {
-            let merr = |reason: String| Error::Mesh {
-                index: mesh.index(),
-                name: mesh.name().map(str::to_owned),
-                reason,
-            };
-            if let Some(m) =
-                read_primitive(&prim, buffers, attachment, skins).map_err(|e| match e {
-                    Error::Invalid(r) => merr(format!("primitive {}: {r}", prim.index())),
+        let merr = |reason: String| Error::Mesh {
+            index: mesh_index,
+            name: mesh.name.clone(),
+            reason,
+        };
+        for (pi, prim) in mesh.primitives.iter().enumerate() {
+            let m = read_primitive(src, prim, attachment, skins, material_count)
+                .map_err(|e| match e {
+                    Error::Invalid(r) => merr(format!("primitive {pi}: {r}")),
                     other => other,
-                })?
-            {
+                })?;
+            if let Some(m) = m {
                 out.push(Mesh {
-                    name: mesh.name().map(str::to_owned),
+                    name: mesh.name.clone(),
                     ..m
                 });
             }
@@ -555,13 +612,11 @@ fn read_meshes(
     Ok(out)
 }
 
-fn world_matrix(doc: &gltf::Document, nodes: &NodeTree, mut i: usize) -> Result<Mat4, Error> {
-    let all: Vec<gltf::Node> = doc.nodes().collect();
+fn world_matrix(json: &json::Root, tree: &NodeTree, mut i: usize) -> Result<Mat4, Error> {
     let mut m = Mat4::IDENTITY;
     loop {
-        let t = node_transform(&all[i])?;
-        m = Mat4::from(t.to_affine()) * m;
-        match nodes.parent[i] {
+        m = Mat4::from(node_transform(json, i)?.to_affine()) * m;
+        match tree.parent[i] {
             Some(p) => i = p,
             None => return Ok(m),
         }
@@ -571,23 +626,22 @@ fn world_matrix(doc: &gltf::Document, nodes: &NodeTree, mut i: usize) -> Result<
 /// One primitive → one [`Mesh`]; `None` for points and lines, which the
 /// viewer does not draw.
 fn read_primitive(
-    prim: &gltf::Primitive,
-    buffers: &Buffers,
+    src: &Source,
+    prim: &json::mesh::Primitive,
     attachment: Attachment,
     skins: &[Skin],
+    material_count: usize,
 ) -> Result<Option<Mesh>, Error> {
-    use gltf::mesh::{Mode, Semantic};
-    let mode = prim.mode();
-    if !matches!(
-        mode,
-        Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan
-    ) {
-        return Ok(None);
-    }
-    let pos_acc = prim
-        .get(&Semantic::Positions)
-        .ok_or_else(|| Error::invalid("has no POSITION attribute"))?;
-    let positions: Vec<Vec3> = read_f32(&pos_acc, buffers, &[Dimensions::Vec3], "POSITION")?
+    use json::mesh::{Mode, Semantic};
+    let mode = match prim.mode {
+        Checked::Valid(m @ (Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan)) => m,
+        Checked::Valid(_) => return Ok(None),
+        Checked::Invalid => return Err(Error::invalid("has an unknown primitive mode")),
+    };
+    let attr = |s: Semantic| prim.attributes.get(&Checked::Valid(s)).map(|a| a.value());
+    let pos = attr(Semantic::Positions).ok_or_else(|| Error::invalid("has no POSITION attribute"))?;
+    let positions: Vec<Vec3> = src
+        .floats(pos, &[Type::Vec3], "POSITION")?
         .chunks_exact(3)
         .map(Vec3::from_slice)
         .collect();
@@ -596,24 +650,21 @@ fn read_primitive(
         if len == n {
             Ok(())
         } else {
-            Err(Error::invalid(format!(
-                "{what} has {len} elements but POSITION has {n}"
-            )))
+            Err(Error::invalid(format!("{what} has {len} elements but POSITION has {n}")))
         }
     };
-    let raw_indices: Vec<u32> = match prim.indices() {
-        Some(acc) => read_u32(&acc, buffers, &[Dimensions::Scalar], "indices")?,
+    let raw_indices: Vec<u32> = match prim.indices {
+        Some(acc) => src.uints(acc.value(), &[Type::Scalar], "indices")?,
         None => (0..n as u32).collect(),
     };
     if let Some(bad) = raw_indices.iter().find(|&&i| i as usize >= n) {
-        return Err(Error::invalid(format!(
-            "index {bad} is out of range for {n} vertices"
-        )));
+        return Err(Error::invalid(format!("index {bad} is out of range for {n} vertices")));
     }
     let indices = triangulate(mode, &raw_indices);
-    let normals = match prim.get(&Semantic::Normals) {
+    let normals = match attr(Semantic::Normals) {
         Some(acc) => {
-            let v: Vec<Vec3> = read_f32(&acc, buffers, &[Dimensions::Vec3], "NORMAL")?
+            let v: Vec<Vec3> = src
+                .floats(acc, &[Type::Vec3], "NORMAL")?
                 .chunks_exact(3)
                 .map(|c| Vec3::from_slice(c).normalize_or(Vec3::Y))
                 .collect();
@@ -622,9 +673,10 @@ fn read_primitive(
         }
         None => vertex_normals(&positions, &indices),
     };
-    let uvs = match prim.get(&Semantic::TexCoords(0)) {
+    let uvs = match attr(Semantic::TexCoords(0)) {
         Some(acc) => {
-            let v: Vec<Vec2> = read_f32(&acc, buffers, &[Dimensions::Vec2], "TEXCOORD_0")?
+            let v: Vec<Vec2> = src
+                .floats(acc, &[Type::Vec2], "TEXCOORD_0")?
                 .chunks_exact(2)
                 .map(Vec2::from_slice)
                 .collect();
@@ -634,8 +686,19 @@ fn read_primitive(
         None => Vec::new(),
     };
     let (joints, weights) = match attachment {
-        Attachment::Skin(s) => read_skinning(prim, buffers, &skins[s], n)?,
+        Attachment::Skin(s) => {
+            let (Some(j), Some(w)) = (attr(Semantic::Joints(0)), attr(Semantic::Weights(0))) else {
+                return Err(Error::invalid("is on a skinned node but has no JOINTS_0/WEIGHTS_0"));
+            };
+            read_skinning(src, j, w, &skins[s], n)?
+        }
         _ => (Vec::new(), Vec::new()),
+    };
+    let material = match prim.material.map(|m| m.value()) {
+        Some(m) if m >= material_count => {
+            return Err(Error::invalid(format!("uses missing material {m}")))
+        }
+        m => m,
     };
     Ok(Some(Mesh {
         name: None,
@@ -646,27 +709,19 @@ fn read_primitive(
         joints,
         weights,
         indices,
-        material: prim.material().index(),
+        material,
     }))
 }
 
 fn read_skinning(
-    prim: &gltf::Primitive,
-    buffers: &Buffers,
+    src: &Source,
+    jacc: usize,
+    wacc: usize,
     skin: &Skin,
     n: usize,
 ) -> Result<(Vec<[u16; 4]>, Vec<[f32; 4]>), Error> {
-    use gltf::mesh::Semantic;
-    let (Some(jacc), Some(wacc)) = (
-        prim.get(&Semantic::Joints(0)),
-        prim.get(&Semantic::Weights(0)),
-    ) else {
-        return Err(Error::invalid(
-            "is on a skinned node but has no JOINTS_0/WEIGHTS_0",
-        ));
-    };
-    let j = read_u32(&jacc, buffers, &[Dimensions::Vec4], "JOINTS_0")?;
-    let w = read_f32(&wacc, buffers, &[Dimensions::Vec4], "WEIGHTS_0")?;
+    let j = src.uints(jacc, &[Type::Vec4], "JOINTS_0")?;
+    let w = src.floats(wacc, &[Type::Vec4], "WEIGHTS_0")?;
     if j.len() != n * 4 || w.len() != n * 4 {
         return Err(Error::invalid(format!(
             "JOINTS_0/WEIGHTS_0 have {}/{} elements but POSITION has {n}",
@@ -707,8 +762,8 @@ fn read_skinning(
     Ok((joints, weights))
 }
 
-fn triangulate(mode: gltf::mesh::Mode, idx: &[u32]) -> Vec<u32> {
-    use gltf::mesh::Mode;
+fn triangulate(mode: json::mesh::Mode, idx: &[u32]) -> Vec<u32> {
+    use json::mesh::Mode;
     match mode {
         Mode::TriangleStrip => (2..idx.len())
             .flat_map(|i| {
@@ -719,9 +774,7 @@ fn triangulate(mode: gltf::mesh::Mode, idx: &[u32]) -> Vec<u32> {
                 }
             })
             .collect(),
-        Mode::TriangleFan => (2..idx.len())
-            .flat_map(|i| [idx[0], idx[i - 1], idx[i]])
-            .collect(),
+        Mode::TriangleFan => (2..idx.len()).flat_map(|i| [idx[0], idx[i - 1], idx[i]]).collect(),
         _ => idx[..idx.len() / 3 * 3].to_vec(),
     }
 }
