@@ -21,6 +21,7 @@ pub mod demo;
 mod error;
 pub mod export;
 pub mod import;
+pub mod inspect;
 
 pub mod model;
 pub mod pose;

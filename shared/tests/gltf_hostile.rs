@@ -117,7 +117,10 @@ fn flipped_bytes_never_panic() {
                 }
             }
         }
-        assert!(errors > 100, "{file}: only {errors} of the corruptions were caught ({oks} imported)");
+        assert!(
+            errors > 100,
+            "{file}: only {errors} of the corruptions were caught ({oks} imported)"
+        );
     }
 }
 
@@ -163,7 +166,9 @@ fn huge_declared_count_is_rejected_without_allocating() {
         "{e}"
     );
     // A count larger than its buffer view can hold.
-    let b = edited("Fox.glb", |j, _| j["accessors"][0]["count"] = Value::from(2_000_000_000u64));
+    let b = edited("Fox.glb", |j, _| {
+        j["accessors"][0]["count"] = Value::from(2_000_000_000u64)
+    });
     let e = err_of(&b);
     assert!(matches!(e, Error::Accessor { index: 0, .. }), "{e}");
 }
@@ -176,15 +181,21 @@ fn buffer_view_outside_buffer_names_the_accessor() {
     let e = err_of(&b);
     assert!(e.to_string().contains("buffer view 2"), "{e}");
     // Declared buffer longer than the binary chunk.
-    let b = edited("Fox.glb", |j, _| j["buffers"][0]["byteLength"] = Value::from(10_000_000));
+    let b = edited("Fox.glb", |j, _| {
+        j["buffers"][0]["byteLength"] = Value::from(10_000_000)
+    });
     assert!(matches!(err_of(&b), Error::Buffer { index: 0, .. }));
 }
 
 #[test]
 fn out_of_range_indices_are_errors() {
-    let b = edited("Fox.glb", |j, _| j["nodes"][0]["children"] = Value::from(vec![999]));
+    let b = edited("Fox.glb", |j, _| {
+        j["nodes"][0]["children"] = Value::from(vec![999])
+    });
     assert!(matches!(err_of(&b), Error::GltfFormat(_)));
-    let b = edited("Fox.glb", |j, _| j["skins"][0]["joints"][3] = Value::from(12345));
+    let b = edited("Fox.glb", |j, _| {
+        j["skins"][0]["joints"][3] = Value::from(12345)
+    });
     assert!(matches!(err_of(&b), Error::GltfFormat(_)));
     let b = edited("Fox.glb", |j, _| {
         j["animations"][0]["channels"][0]["sampler"] = Value::from(500)
@@ -204,22 +215,37 @@ fn vertex_joint_slot_out_of_range_is_a_mesh_error() {
         bin[at] = 200;
     });
     let e = err_of(&b);
-    assert!(matches!(&e, Error::Mesh { reason, .. } if reason.contains("joint slot 200")), "{e}");
+    assert!(
+        matches!(&e, Error::Mesh { reason, .. } if reason.contains("joint slot 200")),
+        "{e}"
+    );
 }
 
 #[test]
 fn cycles_and_double_parents_are_node_errors() {
-    let b = edited("Fox.glb", |j, _| j["nodes"][4]["children"] = Value::from(vec![3]));
-    assert!(matches!(err_of(&b), Error::Node { .. } | Error::GltfFormat(_)));
-    let b = edited("Fox.glb", |j, _| j["nodes"][0]["children"] = Value::from(vec![2, 3]));
+    let b = edited("Fox.glb", |j, _| {
+        j["nodes"][4]["children"] = Value::from(vec![3])
+    });
+    assert!(matches!(
+        err_of(&b),
+        Error::Node { .. } | Error::GltfFormat(_)
+    ));
+    let b = edited("Fox.glb", |j, _| {
+        j["nodes"][0]["children"] = Value::from(vec![2, 3])
+    });
     let e = err_of(&b);
-    assert!(e.to_string().contains("two parents") || matches!(e, Error::GltfFormat(_)), "{e}");
+    assert!(
+        e.to_string().contains("two parents") || matches!(e, Error::GltfFormat(_)),
+        "{e}"
+    );
 }
 
 #[test]
 fn nan_in_animation_data_names_the_accessor() {
     let b = edited("Fox.glb", |j, bin| {
-        let out = j["animations"][0]["samplers"][0]["output"].as_u64().unwrap() as usize;
+        let out = j["animations"][0]["samplers"][0]["output"]
+            .as_u64()
+            .unwrap() as usize;
         let acc = &j["accessors"][out];
         let view = &j["bufferViews"][acc["bufferView"].as_u64().unwrap() as usize];
         let at = view["byteOffset"].as_u64().unwrap_or(0) as usize
@@ -227,7 +253,10 @@ fn nan_in_animation_data_names_the_accessor() {
         bin[at..at + 4].copy_from_slice(&f32::NAN.to_le_bytes());
     });
     let e = err_of(&b);
-    assert!(matches!(&e, Error::Accessor { reason, .. } if reason.contains("non-finite")), "{e}");
+    assert!(
+        matches!(&e, Error::Accessor { reason, .. } if reason.contains("non-finite")),
+        "{e}"
+    );
 }
 
 #[test]

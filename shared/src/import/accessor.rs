@@ -72,7 +72,10 @@ impl Layout {
 fn read_comp(b: &[u8], ct: ComponentType, normalized: bool) -> f32 {
     let (v, scale) = match ct {
         ComponentType::F32 => return f32::from_le_bytes([b[0], b[1], b[2], b[3]]),
-        ComponentType::U32 => (u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f32, u32::MAX as f32),
+        ComponentType::U32 => (
+            u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f32,
+            u32::MAX as f32,
+        ),
         ComponentType::U16 => (u16::from_le_bytes([b[0], b[1]]) as f32, 65535.0),
         ComponentType::I16 => (i16::from_le_bytes([b[0], b[1]]) as f32, 32767.0),
         ComponentType::U8 => (b[0] as f32, 255.0),
@@ -89,11 +92,7 @@ impl Source<'_> {
     fn err(&self, index: usize, reason: impl Into<String>) -> Error {
         Error::Accessor {
             index,
-            name: self
-                .json
-                .accessors
-                .get(index)
-                .and_then(|a| a.name.clone()),
+            name: self.json.accessors.get(index).and_then(|a| a.name.clone()),
             reason: reason.into(),
         }
     }
@@ -107,14 +106,15 @@ impl Source<'_> {
             .ok_or_else(|| self.err(acc, format!("refers to missing buffer view {view}")))?;
         let buf = v.buffer.value();
         let data = self.buffers.get(buf).ok_or_else(|| {
-            self.err(acc, format!("buffer view {view} refers to missing buffer {buf}"))
+            self.err(
+                acc,
+                format!("buffer view {view} refers to missing buffer {buf}"),
+            )
         })?;
         let offset = usize_of(v.byte_offset.map_or(0, |o| o.0));
         let len = usize_of(v.byte_length.0);
         match offset.checked_add(len) {
-            Some(end) if end <= data.len() => {
-                Ok((&data[offset..end], v.byte_stride.map(|s| s.0)))
-            }
+            Some(end) if end <= data.len() => Ok((&data[offset..end], v.byte_stride.map(|s| s.0))),
             _ => Err(self.err(
                 acc,
                 format!(
@@ -136,11 +136,17 @@ impl Source<'_> {
             .get(index)
             .ok_or_else(|| self.err(index, format!("{what}: no such accessor")))?;
         let (Checked::Valid(ct), Checked::Valid(ty)) = (&acc.component_type, &acc.type_) else {
-            return Err(self.err(index, format!("{what}: unknown component type or element type")));
+            return Err(self.err(
+                index,
+                format!("{what}: unknown component type or element type"),
+            ));
         };
         let (ct, ty) = (ct.0, *ty);
         if !allowed.contains(&ty) {
-            return Err(self.err(index, format!("{what} must be one of {allowed:?}, found {ty:?}")));
+            return Err(self.err(
+                index,
+                format!("{what} must be one of {allowed:?}, found {ty:?}"),
+            ));
         }
         let layout = Layout::of(ct, ty);
         let count = usize_of(acc.count.0);
@@ -165,7 +171,18 @@ impl Source<'_> {
                     ));
                 }
                 let offset = usize_of(acc.byte_offset.map_or(0, |o| o.0));
-                self.strided(index, what, bytes, offset, stride, count, &layout, ct, acc.normalized, &mut out)?;
+                self.strided(
+                    index,
+                    what,
+                    bytes,
+                    offset,
+                    stride,
+                    count,
+                    &layout,
+                    ct,
+                    acc.normalized,
+                    &mut out,
+                )?;
             }
             None => out.resize(count * layout.components(), 0.0),
         }
@@ -175,7 +192,10 @@ impl Source<'_> {
         if let Some(i) = out.iter().position(|v| !v.is_finite()) {
             return Err(self.err(
                 index,
-                format!("{what}: element {} has a non-finite value", i / layout.components()),
+                format!(
+                    "{what}: element {} has a non-finite value",
+                    i / layout.components()
+                ),
             ));
         }
         Ok(out)
@@ -193,8 +213,10 @@ impl Source<'_> {
             .ok_or_else(|| self.err(index, format!("{what}: no such accessor")))?;
         match &acc.component_type {
             Checked::Valid(ct)
-                if matches!(ct.0, ComponentType::U8 | ComponentType::U16 | ComponentType::U32)
-                    && !acc.normalized => {}
+                if matches!(
+                    ct.0,
+                    ComponentType::U8 | ComponentType::U16 | ComponentType::U32
+                ) && !acc.normalized => {}
             other => {
                 return Err(self.err(
                     index,
@@ -275,18 +297,46 @@ impl Source<'_> {
             return Err(self.err(index, "sparse: unknown index component type"));
         };
         let ict = ict.0;
-        if !matches!(ict, ComponentType::U8 | ComponentType::U16 | ComponentType::U32) {
-            return Err(self.err(index, format!("sparse: indices must be unsigned, found {ict:?}")));
+        if !matches!(
+            ict,
+            ComponentType::U8 | ComponentType::U16 | ComponentType::U32
+        ) {
+            return Err(self.err(
+                index,
+                format!("sparse: indices must be unsigned, found {ict:?}"),
+            ));
         }
         let ilayout = Layout::of(ict, Type::Scalar);
         let (ibytes, _) = self.view_bytes(index, sparse.indices.buffer_view.value())?;
         let mut idx = Vec::new();
         let ioff = usize_of(sparse.indices.byte_offset.0);
-        self.strided(index, "sparse indices", ibytes, ioff, ict.size(), n, &ilayout, ict, false, &mut idx)?;
+        self.strided(
+            index,
+            "sparse indices",
+            ibytes,
+            ioff,
+            ict.size(),
+            n,
+            &ilayout,
+            ict,
+            false,
+            &mut idx,
+        )?;
         let (vbytes, _) = self.view_bytes(index, sparse.values.buffer_view.value())?;
         let mut vals = Vec::new();
         let voff = usize_of(sparse.values.byte_offset.0);
-        self.strided(index, "sparse values", vbytes, voff, layout.size(), n, layout, ct, normalized, &mut vals)?;
+        self.strided(
+            index,
+            "sparse values",
+            vbytes,
+            voff,
+            layout.size(),
+            n,
+            layout,
+            ct,
+            normalized,
+            &mut vals,
+        )?;
         let k = layout.components();
         for (s, &i) in idx.iter().enumerate() {
             let i = i as usize;

@@ -134,12 +134,13 @@ fn load_buffers<'a>(
     let mut data = Vec::with_capacity(json.buffers.len().min(64));
     for (index, b) in json.buffers.iter().enumerate() {
         let berr = |reason: String| Error::Buffer { index, reason };
-        let bytes: Cow<[u8]> = match &b.uri {
-            None => Cow::Borrowed(
-                blob.ok_or_else(|| berr("refers to the GLB binary chunk, but there is none".into()))?,
-            ),
-            Some(uri) => Cow::Owned(load_uri(uri, resolve).map_err(berr)?),
-        };
+        let bytes: Cow<[u8]> =
+            match &b.uri {
+                None => Cow::Borrowed(blob.ok_or_else(|| {
+                    berr("refers to the GLB binary chunk, but there is none".into())
+                })?),
+                Some(uri) => Cow::Owned(load_uri(uri, resolve).map_err(berr)?),
+            };
         let declared = usize_of(b.byte_length.0);
         if bytes.len() < declared {
             return Err(berr(format!(
@@ -153,7 +154,10 @@ fn load_buffers<'a>(
 }
 
 /// Loads a data URI (base64) or asks the resolver for an external file.
-fn load_uri(uri: &str, resolve: &mut dyn FnMut(&str) -> Option<Vec<u8>>) -> Result<Vec<u8>, String> {
+fn load_uri(
+    uri: &str,
+    resolve: &mut dyn FnMut(&str) -> Option<Vec<u8>>,
+) -> Result<Vec<u8>, String> {
     if let Some(rest) = uri.strip_prefix("data:") {
         let (_, payload) = rest
             .split_once(";base64,")
@@ -208,13 +212,21 @@ impl NodeTree {
         for (i, node) in json.nodes.iter().enumerate() {
             for c in node.children.iter().flatten().map(|c| c.value()) {
                 if c >= n {
-                    return Err(node_err(json, i, format!("has child {c}, but there are {n} nodes")));
+                    return Err(node_err(
+                        json,
+                        i,
+                        format!("has child {c}, but there are {n} nodes"),
+                    ));
                 }
                 if c == i {
                     return Err(node_err(json, i, "is its own child"));
                 }
                 if let Some(p) = parent[c] {
-                    return Err(node_err(json, c, format!("has two parents (nodes {p} and {i})")));
+                    return Err(node_err(
+                        json,
+                        c,
+                        format!("has two parents (nodes {p} and {i})"),
+                    ));
                 }
                 parent[c] = Some(i);
                 children[i].push(c);
@@ -231,7 +243,11 @@ impl NodeTree {
                 match parent[cur] {
                     Some(p) if path.len() <= n => cur = p,
                     Some(_) => {
-                        return Err(node_err(json, start, "is part of a cycle in the node hierarchy"))
+                        return Err(node_err(
+                            json,
+                            start,
+                            "is part of a cycle in the node hierarchy",
+                        ))
                     }
                     None => break,
                 }
@@ -306,21 +322,28 @@ impl NodeTree {
                 self.keep_with_ancestors(i, &mut keep);
             }
         }
-        // Depth-first from the roots, children in file order: parents
-        // always precede children.
+        // Parents must precede children. Emit the lowest-index node whose
+        // parent is already out: a file whose node order is already
+        // parent-first (ours, when exported) keeps its order exactly.
+        use std::{cmp::Reverse, collections::BinaryHeap};
         let mut order = Vec::new();
-        let mut stack: Vec<usize> = (0..n)
-            .rev()
+        let mut ready: BinaryHeap<Reverse<usize>> = (0..n)
             .filter(|&i| self.parent[i].is_none() && keep[i])
+            .map(Reverse)
             .collect();
-        while let Some(i) = stack.pop() {
+        while let Some(Reverse(i)) = ready.pop() {
             order.push(i);
             if order.len() > MAX_JOINTS {
                 return Err(Error::GltfFormat(format!(
                     "the skeleton would have more than {MAX_JOINTS} joints"
                 )));
             }
-            stack.extend(self.children[i].iter().rev().filter(|&&c| keep[c]));
+            ready.extend(
+                self.children[i]
+                    .iter()
+                    .filter(|&&c| keep[c])
+                    .map(|&c| Reverse(c)),
+            );
         }
         let mut joint_of = vec![None; n];
         for (j, &node) in order.iter().enumerate() {
@@ -336,7 +359,9 @@ fn node_transform(json: &json::Root, index: usize) -> Result<Transform, Error> {
         Some(m) => Transform::from_affine(&glam::Affine3A::from_mat4(Mat4::from_cols_array(&m))),
         None => Transform {
             translation: node.translation.map_or(Vec3::ZERO, Vec3::from),
-            rotation: node.rotation.map_or(Quat::IDENTITY, |r| Quat::from_array(r.0)),
+            rotation: node
+                .rotation
+                .map_or(Quat::IDENTITY, |r| Quat::from_array(r.0)),
             scale: node.scale.map_or(Vec3::ONE, Vec3::from),
         },
     };
@@ -353,7 +378,11 @@ fn node_transform(json: &json::Root, index: usize) -> Result<Transform, Error> {
     })
 }
 
-fn build_skeleton(json: &json::Root, tree: &NodeTree, included: &Included) -> Result<Skeleton, Error> {
+fn build_skeleton(
+    json: &json::Root,
+    tree: &NodeTree,
+    included: &Included,
+) -> Result<Skeleton, Error> {
     let mut used_names = std::collections::HashSet::new();
     let mut joints = Vec::with_capacity(included.order.len());
     for &i in &included.order {
@@ -437,11 +466,15 @@ fn read_clips(
                 Checked::Valid(P::Rotation) => Property::Rotation,
                 Checked::Valid(P::Scale) => Property::Scale,
                 Checked::Valid(P::MorphTargetWeights) => continue,
-                Checked::Invalid => return Err(aerr(format!("channel {ci} has an unknown target path"))),
+                Checked::Invalid => {
+                    return Err(aerr(format!("channel {ci} has an unknown target path")))
+                }
             };
             let node = ch.target.node.value();
             let Some(joint) = joint_of.get(node).ok_or_else(|| {
-                aerr(format!("channel {ci} targets node {node}, which does not exist"))
+                aerr(format!(
+                    "channel {ci} targets node {node}, which does not exist"
+                ))
             })?
             else {
                 continue; // a node outside the character (a camera, a prop)
@@ -454,10 +487,16 @@ fn read_clips(
                 Checked::Valid(I::Step) => Interpolation::Step,
                 Checked::Valid(I::Linear) => Interpolation::Linear,
                 Checked::Valid(I::CubicSpline) => Interpolation::CubicSpline,
-                Checked::Invalid => return Err(aerr(format!("channel {ci} has an unknown interpolation"))),
+                Checked::Invalid => {
+                    return Err(aerr(format!("channel {ci} has an unknown interpolation")))
+                }
             };
             let times = src.floats(sampler.input.value(), &[Type::Scalar], "animation input")?;
-            let dims = if property == Property::Rotation { Type::Vec4 } else { Type::Vec3 };
+            let dims = if property == Property::Rotation {
+                Type::Vec4
+            } else {
+                Type::Vec3
+            };
             let values = src.floats(sampler.output.value(), &[dims], "animation output")?;
             let track = Track::new(*joint, property, interpolation, times, values)
                 .map_err(|e| aerr(format!("channel {ci}: {e}")))?;
@@ -491,7 +530,10 @@ fn read_materials(json: &json::Root) -> Result<Vec<Material>, Error> {
                 None => None,
                 Some(info) => {
                     let t = json.textures.get(info.index.value()).ok_or_else(|| {
-                        Error::GltfFormat(format!("material {i} uses missing texture {}", info.index.value()))
+                        Error::GltfFormat(format!(
+                            "material {i} uses missing texture {}",
+                            info.index.value()
+                        ))
                     })?;
                     if t.source.value() >= json.images.len() {
                         return Err(Error::GltfFormat(format!(
@@ -505,7 +547,9 @@ fn read_materials(json: &json::Root) -> Result<Vec<Material>, Error> {
             };
             let base_color = pbr.base_color_factor.0;
             if base_color.iter().any(|c| !c.is_finite()) {
-                return Err(Error::GltfFormat(format!("material {i} has a non-finite base colour")));
+                return Err(Error::GltfFormat(format!(
+                    "material {i} has a non-finite base colour"
+                )));
             }
             Ok(Material {
                 name: m.name.clone(),
@@ -538,7 +582,12 @@ fn read_images(
                 let len = usize_of(v.byte_length.0);
                 match off.checked_add(len) {
                     Some(end) if end <= data.len() => data[off..end].to_vec(),
-                    _ => return Err(ierr(format!("buffer view {} lies outside its buffer", view.value()))),
+                    _ => {
+                        return Err(ierr(format!(
+                            "buffer view {} lies outside its buffer",
+                            view.value()
+                        )))
+                    }
                 }
             }
             (None, Some(uri)) => load_uri(uri, resolve).map_err(ierr)?,
@@ -579,14 +628,22 @@ fn read_meshes(
     let json = src.json;
     let mut out = Vec::new();
     for (ni, node) in json.nodes.iter().enumerate() {
-        let Some(mesh_index) = node.mesh.map(|m| m.value()) else { continue };
+        let Some(mesh_index) = node.mesh.map(|m| m.value()) else {
+            continue;
+        };
         let mesh = json
             .meshes
             .get(mesh_index)
             .ok_or_else(|| node_err(json, ni, format!("uses missing mesh {mesh_index}")))?;
         let attachment = match (node.skin, joint_of[ni]) {
             (Some(s), _) if s.value() < skins.len() => Attachment::Skin(s.value()),
-            (Some(s), _) => return Err(node_err(json, ni, format!("uses missing skin {}", s.value()))),
+            (Some(s), _) => {
+                return Err(node_err(
+                    json,
+                    ni,
+                    format!("uses missing skin {}", s.value()),
+                ))
+            }
             (None, Some(j)) => Attachment::Joint(j),
             (None, None) => Attachment::Static(world_matrix(json, tree, ni)?),
         };
@@ -596,11 +653,13 @@ fn read_meshes(
             reason,
         };
         for (pi, prim) in mesh.primitives.iter().enumerate() {
-            let m = read_primitive(src, prim, attachment, skins, material_count)
-                .map_err(|e| match e {
-                    Error::Invalid(r) => merr(format!("primitive {pi}: {r}")),
-                    other => other,
-                })?;
+            let m =
+                read_primitive(src, prim, attachment, skins, material_count).map_err(
+                    |e| match e {
+                        Error::Invalid(r) => merr(format!("primitive {pi}: {r}")),
+                        other => other,
+                    },
+                )?;
             if let Some(m) = m {
                 out.push(Mesh {
                     name: mesh.name.clone(),
@@ -639,7 +698,8 @@ fn read_primitive(
         Checked::Invalid => return Err(Error::invalid("has an unknown primitive mode")),
     };
     let attr = |s: Semantic| prim.attributes.get(&Checked::Valid(s)).map(|a| a.value());
-    let pos = attr(Semantic::Positions).ok_or_else(|| Error::invalid("has no POSITION attribute"))?;
+    let pos =
+        attr(Semantic::Positions).ok_or_else(|| Error::invalid("has no POSITION attribute"))?;
     let positions: Vec<Vec3> = src
         .floats(pos, &[Type::Vec3], "POSITION")?
         .chunks_exact(3)
@@ -650,7 +710,9 @@ fn read_primitive(
         if len == n {
             Ok(())
         } else {
-            Err(Error::invalid(format!("{what} has {len} elements but POSITION has {n}")))
+            Err(Error::invalid(format!(
+                "{what} has {len} elements but POSITION has {n}"
+            )))
         }
     };
     let raw_indices: Vec<u32> = match prim.indices {
@@ -658,7 +720,9 @@ fn read_primitive(
         None => (0..n as u32).collect(),
     };
     if let Some(bad) = raw_indices.iter().find(|&&i| i as usize >= n) {
-        return Err(Error::invalid(format!("index {bad} is out of range for {n} vertices")));
+        return Err(Error::invalid(format!(
+            "index {bad} is out of range for {n} vertices"
+        )));
     }
     let indices = triangulate(mode, &raw_indices);
     let normals = match attr(Semantic::Normals) {
@@ -688,7 +752,9 @@ fn read_primitive(
     let (joints, weights) = match attachment {
         Attachment::Skin(s) => {
             let (Some(j), Some(w)) = (attr(Semantic::Joints(0)), attr(Semantic::Weights(0))) else {
-                return Err(Error::invalid("is on a skinned node but has no JOINTS_0/WEIGHTS_0"));
+                return Err(Error::invalid(
+                    "is on a skinned node but has no JOINTS_0/WEIGHTS_0",
+                ));
             };
             read_skinning(src, j, w, &skins[s], n)?
         }
@@ -713,13 +779,16 @@ fn read_primitive(
     }))
 }
 
+type SkinSlots = Vec<[u16; 4]>;
+type SkinWeights = Vec<[f32; 4]>;
+
 fn read_skinning(
     src: &Source,
     jacc: usize,
     wacc: usize,
     skin: &Skin,
     n: usize,
-) -> Result<(Vec<[u16; 4]>, Vec<[f32; 4]>), Error> {
+) -> Result<(SkinSlots, SkinWeights), Error> {
     let j = src.uints(jacc, &[Type::Vec4], "JOINTS_0")?;
     let w = src.floats(wacc, &[Type::Vec4], "WEIGHTS_0")?;
     if j.len() != n * 4 || w.len() != n * 4 {
@@ -774,7 +843,9 @@ fn triangulate(mode: json::mesh::Mode, idx: &[u32]) -> Vec<u32> {
                 }
             })
             .collect(),
-        Mode::TriangleFan => (2..idx.len()).flat_map(|i| [idx[0], idx[i - 1], idx[i]]).collect(),
+        Mode::TriangleFan => (2..idx.len())
+            .flat_map(|i| [idx[0], idx[i - 1], idx[i]])
+            .collect(),
         _ => idx[..idx.len() / 3 * 3].to_vec(),
     }
 }

@@ -1,0 +1,10 @@
+//! Any bytes into the BVH importer: it must return Ok or Err, never panic,
+//! hang or allocate without bound.
+
+#![no_main]
+
+use libfuzzer_sys::fuzz_target;
+
+fuzz_target!(|data: &[u8]| {
+    let _ = footfall::import::bvh::import(data, &Default::default());
+});

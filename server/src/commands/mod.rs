@@ -1,0 +1,4 @@
+//! One file per subcommand; each is a thin shell over `footfall`.
+
+pub mod export_demo;
+pub mod inspect;

@@ -1,0 +1,56 @@
+//! Loading a model named on the command line: a file by its extension, or
+//! a built-in demo character by name.
+
+use anyhow::{bail, Context};
+use footfall::{demo, import, Model};
+use std::path::Path;
+
+pub fn model(spec: &str, bvh_scale: f32) -> anyhow::Result<Model> {
+    let path = Path::new(spec);
+    if !path.exists() {
+        if demo::NAMES.contains(&spec) {
+            return Ok(demo::build(spec, &Default::default())?.model);
+        }
+        bail!(
+            "'{spec}' is neither a file nor a built-in character ({})",
+            demo::NAMES.join(", ")
+        );
+    }
+    let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .unwrap_or_default();
+    let model = match ext.as_str() {
+        "bvh" => {
+            let options = import::bvh::BvhOptions {
+                scale: bvh_scale,
+                clip_name: path
+                    .file_stem()
+                    .and_then(|s| s.to_str())
+                    .unwrap_or("motion")
+                    .to_owned(),
+            };
+            import::bvh::import(&bytes, &options)
+        }
+        "glb" | "gltf" => {
+            let dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
+            // External buffers and images load relative to the file, and
+            // never from outside its folder.
+            import::gltf::import(&bytes, &mut |uri| {
+                let rel = Path::new(uri);
+                if rel.is_absolute()
+                    || rel
+                        .components()
+                        .any(|c| matches!(c, std::path::Component::ParentDir))
+                {
+                    return None;
+                }
+                std::fs::read(dir.join(rel)).ok()
+            })
+        }
+        other => bail!("unknown file type '.{other}': expected .glb, .gltf or .bvh"),
+    };
+    model.with_context(|| format!("importing {}", path.display()))
+}

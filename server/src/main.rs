@@ -1,0 +1,63 @@
+//! `footfall`: the command line (and, later, the server).
+
+mod commands;
+mod load;
+
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "footfall",
+    version,
+    about = "Semi-procedural locomotion: analyse walk/run cycles, ground them on any terrain"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Print a model's joint tree, skins, clips and meshes.
+    Inspect {
+        /// A .glb/.gltf or .bvh file, or a built-in character (biped, quadruped, hexapod).
+        model: String,
+        /// Print JSON instead of text.
+        #[arg(long)]
+        json: bool,
+        /// Scale applied to BVH offsets and positions (BVH is often in centimetres: 0.01).
+        #[arg(long, default_value_t = 1.0)]
+        bvh_scale: f32,
+    },
+    /// Write a built-in demo character with its clips and meshes as GLB.
+    ExportDemo {
+        /// biped, quadruped or hexapod.
+        name: String,
+        /// Output .glb path.
+        out: PathBuf,
+        /// Key rate of the generated clips.
+        #[arg(long, default_value_t = 30.0)]
+        fps: f32,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Inspect {
+            model,
+            json,
+            bvh_scale,
+        } => commands::inspect::run(&model, json, bvh_scale),
+        Command::ExportDemo { name, out, fps } => commands::export_demo::run(&name, &out, fps),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
