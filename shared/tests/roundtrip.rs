@@ -70,3 +70,30 @@ fn real_files_survive_export_and_reimport() {
         }
     }
 }
+
+#[test]
+fn builtins_survive_export_and_reimport() {
+    for name in footfall::demo::NAMES {
+        for fps in [24.0, 30.0, 60.0] {
+            let options = footfall::demo::DemoOptions {
+                fps,
+                ..Default::default()
+            };
+            let a = footfall::demo::build(name, &options).unwrap().model;
+            let b = roundtrip(&a);
+            assert_same_poses(&a, &b);
+            assert_eq!(a.skins, b.skins, "{name} skins");
+            assert_eq!(a.materials, b.materials, "{name} materials");
+            assert_eq!(a.meshes.len(), b.meshes.len());
+            for (ma, mb) in a.meshes.iter().zip(&b.meshes) {
+                assert_eq!(ma.positions, mb.positions, "{name} positions");
+                assert_eq!(ma.indices, mb.indices, "{name} indices");
+                assert_eq!(ma.joints, mb.joints, "{name} joints");
+                assert_eq!(ma.weights, mb.weights, "{name} weights");
+                assert_eq!(ma.uvs, mb.uvs, "{name} uvs");
+                assert_eq!(ma.normals, mb.normals, "{name} normals");
+                assert_eq!(ma, mb, "{name}");
+            }
+        }
+    }
+}

@@ -730,7 +730,7 @@ fn read_primitive(
             let v: Vec<Vec3> = src
                 .floats(acc, &[Type::Vec3], "NORMAL")?
                 .chunks_exact(3)
-                .map(|c| Vec3::from_slice(c).normalize_or(Vec3::Y))
+                .map(|c| unit_normal(Vec3::from_slice(c)))
                 .collect();
             same_len("NORMAL", v.len())?;
             v
@@ -847,6 +847,16 @@ fn triangulate(mode: json::mesh::Mode, idx: &[u32]) -> Vec<u32> {
             .flat_map(|i| [idx[0], idx[i - 1], idx[i]])
             .collect(),
         _ => idx[..idx.len() / 3 * 3].to_vec(),
+    }
+}
+
+/// Normals as given when already unit (so our own exports re-import
+/// bit-exact), normalised otherwise; degenerate ones point up.
+fn unit_normal(n: Vec3) -> Vec3 {
+    if (n.length() - 1.0).abs() > 1e-5 {
+        n.normalize_or(Vec3::Y)
+    } else {
+        n
     }
 }
 
