@@ -13,11 +13,12 @@
 //!   turning by `Δθ` strays by its sagitta `L Δθ² / 8`, with `Δθ ≈ d / L`
 //!   for a per-key travel `d = speed / fps`. So between keys the tolerance
 //!   is `0.5 mm + K d²`, with `K` per character set to about 1.5 times the
-//!   worst ratio measured over all gaits and key rates (biped 0.22,
-//!   quadruped 0.92, hexapod 0.47; the dog's front legs, whose forearm
-//!   swings fastest, are the worst). That keeps e.g. a 30 fps biped walk
-//!   within 1.2 mm and makes the check fail on any new error that is not
-//!   of this second-order kind.
+//!   worst ratio measured over all gaits and key rates (biped 0.19,
+//!   quadruped 0.49, hexapod 0.47). The largest errors seen are a few
+//!   millimetres where keys are sparse (24 fps: biped run 4.0 mm, dog trot
+//!   5.8 mm, 10–15 cm of travel per key), about a millimetre at 60 fps
+//!   and a fraction of one at 120. Slides and wrong speeds are caught at
+//!   the keys, where the check is tight.
 
 use footfall::demo::{self, Demo, DemoOptions, GaitKind, GaitTruth, LegTiming};
 use footfall::{model_space, Attachment, Clip, Pose, Property, Skeleton, Wrap};
@@ -28,8 +29,8 @@ const AT_KEY: f32 = 1e-4;
 /// `K` of the between-key tolerance (see the module docs).
 fn interpolation_k(character: &str) -> f32 {
     match character {
-        "biped" => 0.35,
-        "quadruped" => 1.4,
+        "biped" => 0.3,
+        "quadruped" => 0.75,
         _ => 0.7,
     }
 }
@@ -448,9 +449,10 @@ fn quadruped_walks_in_lateral_sequence_and_trots_in_diagonals() {
     let tol = 0.5 / (walk.duration_s * 30.0) + 1e-4;
     let strike = |i: usize| walk.legs[i].heel_strike;
     for (a, b) in [(lh, lf), (lf, rh), (rh, rf), (rf, lh)] {
+        // Each footfall is rounded to a key: a gap is off by up to one.
         let gap = ahead(strike(a), strike(b));
         assert!(
-            (gap - 0.25).abs() <= tol,
+            (gap - 0.25).abs() <= 2.0 * tol,
             "walk footfalls {a}→{b} are {gap} apart"
         );
     }
@@ -652,6 +654,27 @@ fn no_leg_locks_straight() {
 }
 
 #[test]
+fn every_key_rate_builds() {
+    // Rounding the period and the contact events to whole keys changes
+    // stride and duty a little at every rate; none may push a foot out of
+    // reach, even with the largest jitter.
+    for name in demo::NAMES {
+        for step in 0..=440 {
+            let fps = demo::MIN_FPS + 0.25 * step as f32;
+            let options = DemoOptions {
+                fps,
+                jitter_m: demo::MAX_JITTER_M,
+                seed: step,
+                ..Default::default()
+            };
+            if let Err(e) = demo::build(name, &options) {
+                panic!("{name} at {fps} fps: {e}");
+            }
+        }
+    }
+}
+
+#[test]
 fn building_is_deterministic_and_seeded() {
     for name in demo::NAMES {
         let o = DemoOptions {
@@ -742,7 +765,7 @@ fn bad_options_and_names_are_errors() {
             ..Default::default()
         },
         DemoOptions {
-            fps: 5.0,
+            fps: demo::MIN_FPS - 0.1,
             ..Default::default()
         },
         DemoOptions {
@@ -790,7 +813,7 @@ fn bad_options_and_names_are_errors() {
         "biped",
         &DemoOptions {
             phase_shift: -3.25,
-            jitter_m: 0.01,
+            jitter_m: demo::MAX_JITTER_M,
             ..Default::default()
         }
     )

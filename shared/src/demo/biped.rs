@@ -1,5 +1,6 @@
-//! The biped: a humanoid about 1.78 m tall, hip joints at 0.95 m, 22
-//! joints. Legs are thigh–shin–foot–toe with a heel–toe roll; arms swing in
+//! The biped: a humanoid about 1.8 m tall with 22 joints, its hips joint
+//! 1.02 m up in the straight-legged rest pose and about 0.95 m in the
+//! gaits. Legs are thigh–shin–foot–toe with a heel–toe roll; arms swing in
 //! counter-phase and the pelvis bobs, sways and turns with the steps.
 //!
 //! Proportions follow common anthropometric tables (thigh and shank about
@@ -19,7 +20,7 @@ use glam::{EulerRot, Quat, Vec2, Vec3};
 use std::f32::consts::TAU;
 
 /// Rest height of the hips joint: straight legs standing flat.
-const HIPS_REST: f32 = 1.0;
+const HIPS_REST: f32 = 1.02;
 /// Ankle joint height with the foot flat.
 const ANKLE: f32 = 0.08;
 /// Heel marker, relative to the ankle joint.
@@ -84,11 +85,11 @@ fn skeleton() -> Result<(Skeleton, Upper, [[JointIndex; 4]; 2]), Error> {
             hips,
             side.mirror(Vec3::new(0.09, -0.05, 0.0)),
         );
-        let shin = b.add(format!("shin_{s}"), thigh, Vec3::new(0.0, -0.44, 0.0));
+        let shin = b.add(format!("shin_{s}"), thigh, Vec3::new(0.0, -0.45, 0.0));
         let foot = b.add(
             format!("foot_{s}"),
             shin,
-            Vec3::new(0.0, -(HIPS_REST - 0.05 - 0.44 - ANKLE), 0.0),
+            Vec3::new(0.0, -(HIPS_REST - 0.05 - 0.45 - ANKLE), 0.0),
         );
         let toe = b.add(format!("toe_{s}"), foot, BALL);
         [thigh, shin, foot, toe]
@@ -127,9 +128,9 @@ struct Style {
 }
 
 const WALK: Style = Style {
-    height: 0.945,
-    bob: 0.025,
-    bob_low: 0.05,
+    height: 0.955,
+    bob: 0.03,
+    bob_low: 0.03,
     stance_mid: 0.3,
     sway: 0.02,
     yaw: 0.09,
@@ -141,8 +142,8 @@ const WALK: Style = Style {
 };
 
 const RUN: Style = Style {
-    height: 0.89,
-    bob: 0.025,
+    height: 0.905,
+    bob: 0.02,
     bob_low: 0.19,
     stance_mid: 0.19,
     sway: 0.008,
@@ -220,7 +221,7 @@ fn idle_body(u: &Upper, p: &mut Poser, phase: f32) {
         u.hips,
         Vec3::new(
             0.012 * s,
-            0.97 + 0.003 * (2.0 * TAU * phase).cos(),
+            1.005 + 0.003 * (2.0 * TAU * phase).cos(),
             0.004 * c,
         ),
     );
@@ -264,7 +265,7 @@ fn leg_gait(side: Side, contact: Contact, shape: StepShape, x: f32, center_z: f3
 fn walk_spec() -> CycleSpec<'static> {
     let contact = Contact {
         toe_strike: 0.08,
-        heel_lift: 0.35,
+        heel_lift: 0.33,
         toe_lift: 0.62,
     };
     let shape = StepShape {
@@ -280,7 +281,7 @@ fn walk_spec() -> CycleSpec<'static> {
         period_s: 1.1,
         speed_mps: 1.4,
         legs: Side::BOTH
-            .map(|s| leg_gait(s, contact, shape, 0.085, -0.1))
+            .map(|s| leg_gait(s, contact, shape, 0.085, -0.09))
             .to_vec(),
     }
 }
@@ -305,7 +306,7 @@ fn run_spec() -> CycleSpec<'static> {
         period_s: 0.7,
         speed_mps: 3.5,
         legs: Side::BOTH
-            .map(|s| leg_gait(s, contact, shape, 0.07, -0.1))
+            .map(|s| leg_gait(s, contact, shape, 0.07, -0.11))
             .to_vec(),
     }
 }

@@ -19,9 +19,10 @@ use crate::Error;
 use glam::{Quat, Vec3};
 use std::f32::consts::PI;
 
-/// Fewest keys a cycle may have: enough for one key per contact phase and a
-/// few for the swing. At 30 fps every demo cycle has at least 13.
-pub const MIN_CYCLE_KEYS: u32 = 8;
+/// Fewest keys a cycle may have: a key per contact phase and a few for the
+/// swing. A guard: at [`MIN_FPS`](super::MIN_FPS) the shortest demo cycle,
+/// the dog's 0.42 s trot, already has 8.
+const MIN_CYCLE_KEYS: u32 = 8;
 
 /// Fewest keys in a swing, so it has an inside (a key strictly between
 /// lift and strike) and a recognisable arc.

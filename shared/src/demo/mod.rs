@@ -7,16 +7,18 @@
 //! eyeballed values from a hand-animated file.
 //!
 //! How a clip is made (see the submodules):
-//! - [`gait`]: per leg, the foot's target path in character space: planted
+//! - `gait`: per leg, the foot's target path in character space: planted
 //!   points slide backwards at exactly the gait speed, swings arc forward;
 //!   every contact instant falls on a key.
-//! - [`solve`]: analytic two-bone IK turns each foot target into joint
-//!   rotations; [`leg`] wraps the per-leg chain (limb or insect leg).
-//! - [`animate`]: the frame loop that poses body and legs at every key and
+//! - `solve`: analytic two-bone IK turns each foot target into joint
+//!   rotations; `leg` wraps the per-leg chain (plantigrade limb,
+//!   digitigrade limb or insect leg).
+//! - `animate`: the frame loop that poses body and legs at every key and
 //!   bakes LINEAR tracks, plus the [`GaitTruth`] of the clip.
-//! - [`biped`], [`quadruped`], [`hexapod`]: the characters: skeleton,
+//! - `biped`, `quadruped`, `hexapod`: the characters: skeleton,
 //!   proportions, gait parameters and the upper-body motion.
-//! - [`mesh`]: skinned boxes so a viewer can draw them.
+//! - `mesh`: skinned boxes so a viewer can draw them; `rig`: skeleton
+//!   building and assembly; `noise`: the seeded jitter.
 
 mod animate;
 mod biped;
@@ -33,24 +35,28 @@ use crate::{Error, Model};
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
 
-pub use gait::MIN_CYCLE_KEYS;
-
 /// The characters [`build`] knows, in a stable order.
 pub const NAMES: &[&str] = &["biped", "quadruped", "hexapod"];
 
-/// Largest accepted [`DemoOptions::jitter_m`]. Motion-capture noise is a few
-/// millimetres; a centimetre is already very noisy, and much more would push
-/// the hexapod's feet (legs of about 0.25 m) out of reach.
+/// Largest accepted [`DemoOptions::jitter_m`]. Motion-capture noise is a
+/// millimetre or two; 5 mm is already very noisy, and more could push a foot
+/// target out of reach where a gait stretches a leg nearly straight.
 pub const MAX_JITTER_M: f32 = 0.005;
 
 /// Highest accepted key rate. Far above any capture rate in use; bounds the
 /// size of the generated clips.
 pub const MAX_FPS: f32 = 1000.0;
 
+/// Lowest accepted key rate. Contact events sit on keys, so at low rates
+/// rounding them moves strides and stances by a sizeable part of a key
+/// (several centimetres); from 20 fps up the legs' reach allows for it.
+pub const MIN_FPS: f32 = 20.0;
+
 /// How to generate the clips.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct DemoOptions {
-    /// Key rate of the generated clips (keys per second). Default 30.
+    /// Key rate of the generated clips (keys per second), in
+    /// [[`MIN_FPS`], [`MAX_FPS`]]. Default 30.
     pub fps: f32,
     /// `false` (default): cycles are in place. `true`: the root joint's
     /// translation also carries the forward travel (`speed * t` along +Z),
@@ -81,9 +87,9 @@ impl Default for DemoOptions {
 impl DemoOptions {
     /// Checks every field; each error names the field and the valid range.
     pub fn validate(&self) -> Result<(), Error> {
-        if !self.fps.is_finite() || self.fps <= 0.0 || self.fps > MAX_FPS {
+        if !(MIN_FPS..=MAX_FPS).contains(&self.fps) {
             return Err(Error::invalid(format!(
-                "demo option fps is {}; it must be a finite number in (0, {MAX_FPS}]",
+                "demo option fps is {}; it must be a number in [{MIN_FPS}, {MAX_FPS}]",
                 self.fps
             )));
         }
@@ -120,8 +126,8 @@ pub struct LegTruth {
     pub name: String,
     /// Joint where the leg leaves the body.
     pub hip: String,
-    /// Joint that rotates the foot (the hock or wrist on the dog, the tip on
-    /// the hexapod).
+    /// Joint that rotates the foot: the foot joint on the biped, the paw
+    /// joint (below the hock or wrist) on the dog, the tip on the hexapod.
     pub ankle: String,
     /// Toe joint; equals `ankle` for point feet.
     pub toe: String,
@@ -173,9 +179,7 @@ pub struct LegTiming {
 /// Builds the demo character `name` (one of [`NAMES`]).
 ///
 /// Fails with [`Error::Invalid`] on an unknown name (the message lists the
-/// valid ones), on invalid options (see [`DemoOptions::validate`]), or when
-/// the fps is too low to key a cycle (fewer than
-/// [`MIN_CYCLE_KEYS`] keys per loop).
+/// valid ones) or on invalid options (see [`DemoOptions::validate`]).
 pub fn build(name: &str, options: &DemoOptions) -> Result<Demo, Error> {
     let make: fn(&DemoOptions) -> Result<Demo, Error> = match name {
         "biped" => biped::build,

@@ -112,7 +112,7 @@ fn skeleton() -> Result<(Skeleton, Trunk, [LegJoints; 4]), Error> {
                 ["upper_arm", "forearm", "wrist", "paw", "toe"],
                 [
                     Vec3::new(0.08, -0.06, 0.03),
-                    Vec3::new(0.0, -0.125, -0.15),
+                    Vec3::new(0.0, -0.125, -0.17),
                     Vec3::new(0.0, -0.21, 0.02),
                     Vec3::new(0.0, -0.09, 0.045),
                 ],
@@ -256,21 +256,19 @@ fn cycle_spec(
     let legs = LEGS
         .iter()
         .zip(offsets)
-        .map(|(&(end, side), offset)| {
-            LegGait {
-                offset,
-                contact,
-                shape: StepShape {
-                    strike_pitch: 0.0,
-                    lift_pitch: 30f32.to_radians(),
-                    height: 0.05 + 0.01 * speed_mps,
-                    carry: 0.4,
-                    lean_sweep: end.lean_sweep(),
-                    lean_flex: 0.5,
-                },
-                x: side.sign() * 0.08,
-                center_z: end.stance_z(),
-            }
+        .map(|(&(end, side), offset)| LegGait {
+            offset,
+            contact,
+            shape: StepShape {
+                strike_pitch: 0.0,
+                lift_pitch: 30f32.to_radians(),
+                height: 0.05 + 0.01 * speed_mps,
+                carry: 0.4,
+                lean_sweep: end.lean_sweep(),
+                lean_flex: 0.5,
+            },
+            x: side.sign() * 0.08,
+            center_z: end.stance_z(),
         })
         .collect();
     CycleSpec {
@@ -316,7 +314,7 @@ pub(super) fn build(options: &DemoOptions) -> Result<Demo, Error> {
         })
         .collect();
     // Lateral sequence: LH 0, LF 1/4, RH 1/2, RF 3/4. Trot: LH+RF, RH+LF.
-    let walk = cycle_spec("walk", 0.6, 1.0, 0.65, [0.25, 0.75, 0.0, 0.5]);
+    let walk = cycle_spec("walk", 0.56, 1.0, 0.65, [0.25, 0.75, 0.0, 0.5]);
     let trot = cycle_spec("run", 0.42, 2.5, 0.4, [0.5, 0.0, 0.0, 0.5]);
     let clips = vec![
         animate::idle(&ch, "idle", 2.5, &stance, |p, ph| idle_body(&trunk, p, ph))?,
