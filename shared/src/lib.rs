@@ -12,9 +12,12 @@
 //!   keyframe sampling.
 //! - [`import`]: glTF/GLB and BVH files into a [`Model`].
 //! - [`export`]: a [`Model`] written as GLB.
+//! - [`rig`]: legs, detected from geometry or read from a rig file.
+//! - [`analysis`]: SPEC §2, the cycle analysis of every clip.
 //! - [`demo`]: built-in characters whose gaits we generate, with their
 //!   ground truth.
 
+pub mod analysis;
 pub mod clip;
 pub mod demo;
 
@@ -22,9 +25,11 @@ mod error;
 pub mod export;
 pub mod import;
 pub mod inspect;
+pub mod math;
 
 pub mod model;
 pub mod pose;
+pub mod rig;
 pub mod skeleton;
 mod transform;
 
@@ -32,5 +37,6 @@ pub use clip::{Clip, Interpolation, Property, Track, Wrap};
 pub use error::Error;
 pub use model::{Attachment, Image, Material, Mesh, Model, Skin};
 pub use pose::{model_space, ModelSpace, Pose};
+pub use rig::{Leg, Rig};
 pub use skeleton::{Joint, JointIndex, Skeleton};
 pub use transform::Transform;

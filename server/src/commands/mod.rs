@@ -1,4 +1,5 @@
 //! One file per subcommand; each is a thin shell over `footfall`.
 
+pub mod analyze;
 pub mod export_demo;
 pub mod inspect;

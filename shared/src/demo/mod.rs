@@ -195,3 +195,42 @@ pub fn build(name: &str, options: &DemoOptions) -> Result<Demo, Error> {
     options.validate()?;
     make(options)
 }
+
+impl Demo {
+    /// The legs exactly as the generator built them, as a [`Rig`]: what
+    /// detection should find, and what the analysis is tested with so that
+    /// its accuracy is measured alone.
+    pub fn truth_rig(&self) -> Result<crate::Rig, Error> {
+        let sk = &self.model.skeleton;
+        let find = |n: &str| {
+            sk.find(n).ok_or_else(|| {
+                Error::Invalid(format!("truth names joint '{n}', which the skeleton lacks"))
+            })
+        };
+        let legs = self
+            .legs
+            .iter()
+            .map(|l| {
+                let (hip, ankle) = (find(&l.hip)?, find(&l.ankle)?);
+                Ok(crate::Leg {
+                    name: l.name.clone(),
+                    hip,
+                    chain: sk.chain(hip, ankle).ok_or_else(|| {
+                        Error::Invalid(format!("leg '{}': ankle is not below the hip", l.name))
+                    })?,
+                    chain_tip: ankle,
+                    ankle,
+                    toe: find(&l.toe)?,
+                    heel_offset: l.heel_offset,
+                    toe_tip_offset: l.toe_tip_offset,
+                    foot_length: l.foot_length,
+                    foot_width: l.foot_width,
+                })
+            })
+            .collect::<Result<Vec<_>, Error>>()?;
+        Ok(crate::Rig {
+            legs,
+            ground_height: 0.0,
+        })
+    }
+}

@@ -1,0 +1,122 @@
+//! `footfall analyze FILE [--json] [--rig RIG.json] [--write-rig OUT.json]
+//! [--svg DIR] [--clip NAME]...`
+
+use crate::load;
+use anyhow::{bail, Context};
+use footfall::{
+    analysis::{self, plot, report::Report, AnalysisOptions},
+    rig::{detect::detect, RigFile},
+};
+use std::path::PathBuf;
+
+pub struct Args {
+    pub model: String,
+    pub json: bool,
+    pub rig: Option<PathBuf>,
+    pub write_rig: Option<PathBuf>,
+    pub svg: Option<PathBuf>,
+    pub clips: Vec<String>,
+    pub bvh_scale: f32,
+}
+
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let model = load::model(&args.model, args.bvh_scale)?;
+    let rig = match &args.rig {
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("reading {}", path.display()))?;
+            RigFile::from_json(&text)
+                .and_then(|f| f.resolve(&model))
+                .with_context(|| format!("rig file {}", path.display()))?
+        }
+        None => detect(&model)
+            .context("detecting the legs (pass --rig RIG.json to set them by hand)")?,
+    };
+    if let Some(out) = &args.write_rig {
+        let file = RigFile::from_rig(&rig, &model.skeleton);
+        std::fs::write(out, file.to_json_pretty())
+            .with_context(|| format!("writing {}", out.display()))?;
+    }
+    let clips: Vec<&footfall::Clip> = if args.clips.is_empty() {
+        model.clips.iter().collect()
+    } else {
+        let mut v = Vec::new();
+        for name in &args.clips {
+            match model.clip(name) {
+                Some(c) => v.push(c),
+                None => bail!(
+                    "no clip named '{name}'; the clips are: {}",
+                    model
+                        .clips
+                        .iter()
+                        .map(|c| c.name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            }
+        }
+        v
+    };
+    let options = AnalysisOptions::default();
+    let analyses = clips
+        .iter()
+        .map(|c| {
+            analysis::analyse(&model, c, &rig, &options)
+                .with_context(|| format!("analysing clip '{}'", c.name))
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    if let Some(dir) = &args.svg {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        for a in &analyses {
+            let path = dir.join(format!("{}.svg", file_stem(&a.name)));
+            std::fs::write(&path, plot::svg(a, &rig))
+                .with_context(|| format!("writing {}", path.display()))?;
+        }
+    }
+    let report = Report::new(&model, &rig, &analyses);
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        println!("legs:");
+        for l in &report.legs {
+            println!(
+                "  {:<12} hip {:<20} ankle {:<20} toe {:<20} foot {:.3} × {:.3} m{}",
+                l.name,
+                l.hip,
+                l.ankle,
+                l.toe,
+                l.foot_length_m,
+                l.foot_width_m,
+                if l.separate_foot {
+                    " (separate foot effector)"
+                } else {
+                    ""
+                }
+            );
+        }
+        println!("ground height {:.4} m\n", report.ground_height_m);
+        for c in &report.clips {
+            println!("{}", c.to_text());
+        }
+    }
+    Ok(())
+}
+
+/// A clip name as a file name: letters, digits, `-` and `_` kept.
+fn file_stem(name: &str) -> String {
+    let s: String = name
+        .chars()
+        .map(|c| {
+            if c.is_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    if s.is_empty() {
+        "clip".into()
+    } else {
+        s
+    }
+}

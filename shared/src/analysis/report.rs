@@ -1,0 +1,172 @@
+//! The analysis as users see it: what `footfall analyze --json` prints and
+//! what the server's analysis endpoint answers (one shape for both).
+
+use super::{ClipAnalysis, ClipKind};
+use crate::{Model, Rig};
+use serde::{Deserialize, Serialize};
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Report {
+    pub legs: Vec<LegReport>,
+    /// Floor height of the clips (SPEC §0), metres.
+    pub ground_height_m: f32,
+    pub clips: Vec<ClipReport>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LegReport {
+    pub name: String,
+    pub hip: String,
+    pub ankle: String,
+    pub toe: String,
+    /// Where the IK chain ends; differs from `ankle` when the foot is a
+    /// separate effector.
+    pub chain_tip: String,
+    pub chain: Vec<String>,
+    pub separate_foot: bool,
+    pub foot_length_m: f32,
+    pub foot_width_m: f32,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ClipReport {
+    pub name: String,
+    pub kind: ClipKind,
+    /// Why the clip is `other`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
+    pub duration_s: f32,
+    pub cycle_distance_m: f32,
+    pub native_speed_mps: f32,
+    pub cycle_direction: [f32; 3],
+    /// Root displacement per loop that was removed (zero when in place).
+    pub root_motion_m: [f32; 3],
+    pub samples: usize,
+    pub legs: Vec<LegTimes>,
+}
+
+/// Times are cycle fractions relative to the leg's stance time, except
+/// `stance_time` itself (a fraction of the clip).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LegTimes {
+    pub name: String,
+    pub stance_time: f32,
+    pub lift_time: f32,
+    pub liftoff_time: f32,
+    pub strike_time: f32,
+    pub land_time: f32,
+    pub postlift_time: f32,
+    pub preland_time: f32,
+    pub stance_position: [f32; 3],
+    pub cycle_distance_m: f32,
+}
+
+impl Report {
+    pub fn new(model: &Model, rig: &Rig, clips: &[ClipAnalysis]) -> Self {
+        let name = |j: u16| model.skeleton.joint(j).name.clone();
+        Self {
+            legs: rig
+                .legs
+                .iter()
+                .map(|l| LegReport {
+                    name: l.name.clone(),
+                    hip: name(l.hip),
+                    ankle: name(l.ankle),
+                    toe: name(l.toe),
+                    chain_tip: name(l.chain_tip),
+                    chain: l.chain.iter().map(|&j| name(j)).collect(),
+                    separate_foot: l.separate_foot(),
+                    foot_length_m: l.foot_length,
+                    foot_width_m: l.foot_width,
+                })
+                .collect(),
+            ground_height_m: rig.ground_height,
+            clips: clips.iter().map(|a| ClipReport::new(a, rig)).collect(),
+        }
+    }
+}
+
+impl ClipReport {
+    pub fn new(a: &ClipAnalysis, rig: &Rig) -> Self {
+        Self {
+            name: a.name.clone(),
+            kind: a.kind,
+            reason: a.reason.clone(),
+            duration_s: a.duration_s,
+            cycle_distance_m: a.cycle_distance_m,
+            native_speed_mps: a.native_speed_mps,
+            cycle_direction: a.cycle_direction.to_array(),
+            root_motion_m: a.root_motion.to_array(),
+            samples: a.samples,
+            legs: a
+                .legs
+                .iter()
+                .zip(&rig.legs)
+                .map(|(l, r)| LegTimes {
+                    name: r.name.clone(),
+                    stance_time: l.stance_time,
+                    lift_time: l.lift_time,
+                    liftoff_time: l.liftoff_time,
+                    strike_time: l.strike_time,
+                    land_time: l.land_time,
+                    postlift_time: l.postlift_time,
+                    preland_time: l.preland_time,
+                    stance_position: l.stance_position.to_array(),
+                    cycle_distance_m: l.cycle_distance,
+                })
+                .collect(),
+        }
+    }
+
+    /// The human form: one table for the clip.
+    pub fn to_text(&self) -> String {
+        use std::fmt::Write;
+        let mut s = String::new();
+        let d = self.cycle_direction;
+        let _ =
+            writeln!(
+            s,
+            "{} — {:?}, {:.3} s, {:.3} m per cycle, {:.3} m/s, direction [{:.2}, {:.2}, {:.2}]{}",
+            self.name,
+            self.kind,
+            self.duration_s,
+            self.cycle_distance_m,
+            self.native_speed_mps,
+            d[0],
+            d[1],
+            d[2],
+            self.reason.as_ref().map(|r| format!(" ({r})")).unwrap_or_default()
+        );
+        if self.kind == ClipKind::Cycle {
+            let _ = writeln!(
+                s,
+                "  {:<12} {:>7} {:>7} {:>8} {:>8} {:>7} {:>9} {:>8} {:>8}",
+                "leg",
+                "stance",
+                "lift",
+                "liftoff",
+                "postlift",
+                "preland",
+                "strike",
+                "land",
+                "dist m"
+            );
+            for l in &self.legs {
+                let _ = writeln!(
+                    s,
+                    "  {:<12} {:>7.3} {:>7.3} {:>8.3} {:>8.3} {:>7.3} {:>9.3} {:>8.3} {:>8.3}",
+                    l.name,
+                    l.stance_time,
+                    l.lift_time,
+                    l.liftoff_time,
+                    l.postlift_time,
+                    l.preland_time,
+                    l.strike_time,
+                    l.land_time,
+                    l.cycle_distance_m
+                );
+            }
+        }
+        s
+    }
+}

@@ -1,0 +1,58 @@
+//! Legs: which joints make each leg, where its heel and toe tip are, how
+//! big its foot is (SPEC §1), found automatically ([`detect`]) or read
+//! from a rig file ([`RigFile`]) that overrides detection.
+
+pub mod detect;
+mod file;
+pub mod markers;
+
+pub use file::{LegSpec, RigFile};
+
+use crate::skeleton::JointIndex;
+use glam::Vec3;
+use serde::{Deserialize, Serialize};
+
+/// One leg of a character.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Leg {
+    /// `left`, `right`, `front_left`, … (see [`detect`] for the scheme).
+    pub name: String,
+    /// The joint where the leg leaves the body (thigh, upper arm, coxa).
+    pub hip: JointIndex,
+    /// The joints IK bends, from `hip` down to `chain_tip`, parents first.
+    /// At least three: two segments between hip and ankle.
+    pub chain: Vec<JointIndex>,
+    /// The joint whose origin must meet the ankle. It is `ankle` itself for
+    /// ordinary legs; rigs that drive the foot as a separate effector
+    /// (RobotExpressive: the feet hang off the armature root) end the
+    /// chain at the shin's tip instead.
+    pub chain_tip: JointIndex,
+    /// The joint that rotates the foot (low on the leg for digitigrades).
+    pub ankle: JointIndex,
+    /// The joint that bends the toes, or `ankle` again for point feet.
+    pub toe: JointIndex,
+    /// Heel marker, in the ankle joint's space.
+    pub heel_offset: Vec3,
+    /// Toe-tip marker, in the toe joint's space.
+    pub toe_tip_offset: Vec3,
+    /// Heel to toe tip, metres.
+    pub foot_length: f32,
+    /// Across the sole, metres.
+    pub foot_width: f32,
+}
+
+impl Leg {
+    /// True when the foot is not a child of the chain (IK must place the
+    /// foot joint itself as well as bend the chain).
+    pub fn separate_foot(&self) -> bool {
+        self.chain_tip != self.ankle
+    }
+}
+
+/// All legs of a character, and the floor height of its clips.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Rig {
+    pub legs: Vec<Leg>,
+    /// Height of the floor the clips were animated on (SPEC §0), metres.
+    pub ground_height: f32,
+}

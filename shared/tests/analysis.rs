@@ -1,0 +1,242 @@
+//! Analysis accuracy against the built-in generator's ground truth
+//! (SPEC §2), under root motion, capture noise, the other starting foot
+//! and every common key rate.
+
+use footfall::{
+    analysis::{self, AnalysisOptions, ClipAnalysis, ClipKind},
+    demo::{self, Demo, DemoOptions, GaitKind, GaitTruth},
+    math::{cyclic, cyclic_forward},
+    rig::Rig,
+};
+
+/// The rig as the generator built it, so these tests measure the
+/// analysis alone (detection has its own tests).
+fn truth_rig(d: &Demo) -> Rig {
+    d.truth_rig().expect("truth rig")
+}
+
+/// Cyclic distance between two cycle times.
+fn cdist(a: f32, b: f32) -> f32 {
+    let d = cyclic(a - b);
+    d.min(1.0 - d)
+}
+
+struct Bars {
+    time: f32,
+    speed_rel: f32,
+    direction_deg: f32,
+}
+
+const BARS: Bars = Bars {
+    time: 0.02,
+    speed_rel: 0.02,
+    direction_deg: 2.0,
+};
+
+fn check_cycle(a: &ClipAnalysis, truth: &GaitTruth, what: &str) {
+    assert_eq!(a.kind, ClipKind::Cycle, "{what}: {:?}", a.reason);
+    let speed_err = (a.native_speed_mps - truth.speed_mps).abs() / truth.speed_mps;
+    assert!(
+        speed_err <= BARS.speed_rel,
+        "{what}: native speed {} vs truth {} ({:.2} %)",
+        a.native_speed_mps,
+        truth.speed_mps,
+        speed_err * 100.0
+    );
+    let angle = a
+        .cycle_direction
+        .angle_between(truth.direction)
+        .to_degrees();
+    assert!(
+        angle <= BARS.direction_deg,
+        "{what}: direction {} is {angle}° off",
+        a.cycle_direction
+    );
+    for (i, (leg, t)) in a.legs.iter().zip(&truth.legs).enumerate() {
+        let stance = leg.stance_time;
+        let abs = |rel: f32| cyclic(rel + stance);
+        // Which end lifts first / strikes first, as seen from stance.
+        let (lift, liftoff) =
+            if cyclic_forward(stance, t.heel_lift) <= cyclic_forward(stance, t.toe_lift) {
+                (t.heel_lift, t.toe_lift)
+            } else {
+                (t.toe_lift, t.heel_lift)
+            };
+        let (strike, land) =
+            if cyclic_forward(t.heel_strike, stance) >= cyclic_forward(t.toe_strike, stance) {
+                (t.heel_strike, t.toe_strike)
+            } else {
+                (t.toe_strike, t.heel_strike)
+            };
+        for (name, got, want) in [
+            ("lift", abs(leg.lift_time), lift),
+            ("liftoff", abs(leg.liftoff_time), liftoff),
+            ("strike", abs(leg.strike_time), strike),
+            ("land", abs(leg.land_time), land),
+        ] {
+            assert!(
+                cdist(got, want) <= BARS.time,
+                "{what} leg {i}: {name} at {got:.4}, truth {want:.4} (off by {:.4} cycle)",
+                cdist(got, want)
+            );
+        }
+        assert!(
+            leg.lift_time <= leg.liftoff_time
+                && leg.liftoff_time <= leg.strike_time
+                && leg.strike_time <= leg.land_time
+                && leg.lift_time <= leg.postlift_time
+                && leg.preland_time <= leg.land_time,
+            "{what} leg {i}: key times out of cycle order: {leg:?}"
+        );
+    }
+}
+
+fn run(name: &str, options: &DemoOptions, what: &str) {
+    let d = demo::build(name, options).unwrap();
+    let rig = truth_rig(&d);
+    for truth in &d.gaits {
+        let clip = d.model.clip(&truth.clip).unwrap();
+        let a = analysis::analyse(&d.model, clip, &rig, &AnalysisOptions::default()).unwrap();
+        let what = format!("{name} {} ({what})", truth.clip);
+        match truth.kind {
+            GaitKind::Cycle => check_cycle(&a, truth, &what),
+            GaitKind::Grounded => assert_eq!(a.kind, ClipKind::Grounded, "{what}: {:?}", a.reason),
+        }
+    }
+}
+
+#[test]
+fn in_place_cycles_match_the_truth() {
+    for name in demo::NAMES {
+        run(name, &DemoOptions::default(), "in place");
+    }
+}
+
+#[test]
+fn root_motion_cycles_match_the_truth() {
+    for name in demo::NAMES {
+        run(
+            name,
+            &DemoOptions {
+                root_motion: true,
+                ..Default::default()
+            },
+            "root motion",
+        );
+    }
+}
+
+#[test]
+fn noisy_cycles_match_the_truth() {
+    for name in demo::NAMES {
+        for seed in [1, 2, 3] {
+            run(
+                name,
+                &DemoOptions {
+                    jitter_m: 0.002,
+                    seed,
+                    ..Default::default()
+                },
+                &format!("±2 mm noise, seed {seed}"),
+            );
+        }
+    }
+}
+
+#[test]
+fn cycles_started_on_the_other_foot_match_the_truth() {
+    for name in demo::NAMES {
+        run(
+            name,
+            &DemoOptions {
+                phase_shift: 0.5,
+                ..Default::default()
+            },
+            "other foot",
+        );
+    }
+}
+
+#[test]
+fn every_key_rate_matches_the_truth() {
+    for name in demo::NAMES {
+        for fps in [24.0, 30.0, 60.0, 120.0] {
+            run(
+                name,
+                &DemoOptions {
+                    fps,
+                    ..Default::default()
+                },
+                &format!("{fps} fps"),
+            );
+        }
+    }
+}
+
+#[test]
+fn backwards_analysis_mirrors_the_forward_one() {
+    let d = demo::build("biped", &Default::default()).unwrap();
+    let rig = truth_rig(&d);
+    let clip = d.model.clip("walk").unwrap();
+    let a = analysis::analyse(&d.model, clip, &rig, &AnalysisOptions::default()).unwrap();
+    let b = analysis::cycle::reversed(&a);
+    assert!(b.reversed);
+    assert!((b.cycle_direction + a.cycle_direction).length() < 1e-6);
+    assert_eq!(b.native_speed_mps, a.native_speed_mps);
+    for (fa, fb) in a.legs.iter().zip(&b.legs) {
+        // Forward lift is backward land, mirrored.
+        assert!((fb.land_time - (1.0 - fa.lift_time)).abs() < 1e-6);
+        assert!((fb.strike_time - (1.0 - fa.liftoff_time)).abs() < 1e-6);
+        assert!(
+            fb.lift_time <= fb.liftoff_time
+                && fb.liftoff_time <= fb.strike_time
+                && fb.strike_time <= fb.land_time
+        );
+        // The step shape runs 1 → 0 backwards where it ran 0 → 1.
+        let n = fa.trajectory.len();
+        for k in 1..n {
+            assert!((fb.trajectory[k].z - (1.0 - fa.trajectory[n - k].z)).abs() < 1e-5);
+        }
+    }
+    // Twice reversed is the original.
+    let c = analysis::cycle::reversed(&b);
+    for (x, y) in c.legs.iter().zip(&a.legs) {
+        for (p, q) in [
+            (x.lift_time, y.lift_time),
+            (x.liftoff_time, y.liftoff_time),
+            (x.strike_time, y.strike_time),
+            (x.land_time, y.land_time),
+            (x.stance_time, y.stance_time),
+        ] {
+            assert!((p - q).abs() < 1e-5, "{p} vs {q}");
+        }
+        assert_eq!(x.cycle_direction, y.cycle_direction);
+        for (p, q) in x.trajectory.iter().zip(&y.trajectory) {
+            assert!((*p - *q).length() < 1e-5);
+        }
+    }
+}
+
+#[test]
+fn step_shape_runs_from_zero_to_one_in_flight() {
+    let d = demo::build("biped", &Default::default()).unwrap();
+    let rig = truth_rig(&d);
+    let a = analysis::analyse(
+        &d.model,
+        d.model.clip("walk").unwrap(),
+        &rig,
+        &AnalysisOptions::default(),
+    )
+    .unwrap();
+    for leg in &a.legs {
+        let n = leg.trajectory.len();
+        let at = |t: f32| leg.trajectory[((t * n as f32).round() as usize) % n];
+        // Planted: stays at z ≈ 0 (before liftoff) and ≈ 1 (after land).
+        assert!(at(0.0).z.abs() < 0.03, "{:?}", at(0.0));
+        assert!(at(leg.lift_time * 0.5).z.abs() < 0.03);
+        assert!((at((leg.land_time + 1.0) * 0.5).z - 1.0).abs() < 0.03);
+        // Mid flight: off the ground, part-way.
+        let mid = at((leg.liftoff_time + leg.strike_time) * 0.5);
+        assert!(mid.y > 0.02 && mid.z > 0.2 && mid.z < 0.8, "{mid:?}");
+    }
+}

@@ -1,0 +1,137 @@
+//! Analysis of the real files in ../shared/data, with the legs detected.
+//!
+//! How the pinned values were checked: `footfall analyze FILE --svg DIR`
+//! plots every leg's heel, toe-tip and base curves with the key times; we
+//! looked at the Walk/Run/Walking/Running plots and checked that each
+//! leg's planted phase (the base moving back in a straight line near the
+//! floor) lies between strike and liftoff, and that the native speeds are
+//! plausible for the models' sizes (the fox is ~100 units from nose to
+//! tail, so its walk is ~1.4 body lengths per second and its run ~2.3; the
+//! robot's hips are 1.55 m up and it walks ~4.8 m per 0.96 s cycle; all
+//! four fox legs and both robot legs agree on the distance within ~20 %,
+//! and no leg's planted phase crosses its swing). Tolerances are wide enough for
+//! legitimate changes to the detection or analysis, narrow enough to
+//! catch a broken one.
+
+mod common;
+
+use footfall::{
+    analysis::{self, AnalysisOptions, ClipAnalysis, ClipKind},
+    import::gltf::import_slice,
+    math::cyclic,
+    rig::detect::detect,
+    Model, Rig,
+};
+use glam::Vec3;
+
+fn load(file: &str) -> (Model, Rig) {
+    let m = import_slice(&common::read_data(file)).unwrap();
+    let rig = detect(&m).expect("legs detected");
+    (m, rig)
+}
+
+fn analyse(m: &Model, rig: &Rig, clip: &str) -> ClipAnalysis {
+    analysis::analyse(m, m.clip(clip).unwrap(), rig, &AnalysisOptions::default()).unwrap()
+}
+
+/// The common bars: a cycle, travelling forward (+Z) within 10°, every
+/// leg's key times in cycle order.
+fn assert_forward_cycle(a: &ClipAnalysis) {
+    assert_eq!(a.kind, ClipKind::Cycle, "{}: {:?}", a.name, a.reason);
+    assert!(a.native_speed_mps > 0.0);
+    let angle = a.cycle_direction.angle_between(Vec3::Z).to_degrees();
+    assert!(
+        angle < 10.0,
+        "{}: direction {} is {angle}° off forward",
+        a.name,
+        a.cycle_direction
+    );
+    for (i, l) in a.legs.iter().enumerate() {
+        assert!(
+            0.0 <= l.lift_time
+                && l.lift_time <= l.liftoff_time
+                && l.liftoff_time <= l.strike_time
+                && l.strike_time <= l.land_time
+                && l.land_time <= 1.0
+                && l.lift_time <= l.postlift_time
+                && l.preland_time <= l.land_time,
+            "{} leg {i}: {l:?}",
+            a.name
+        );
+    }
+}
+
+fn within(value: f32, expect: f32, rel: f32, what: &str) {
+    assert!(
+        (value - expect).abs() <= rel * expect,
+        "{what}: {value}, expected {expect} ± {} %",
+        rel * 100.0
+    );
+}
+
+#[test]
+fn fox_walk_and_run() {
+    let (m, rig) = load("Fox.glb");
+    let walk = analyse(&m, &rig, "Walk");
+    let run = analyse(&m, &rig, "Run");
+    assert_forward_cycle(&walk);
+    assert_forward_cycle(&run);
+    within(walk.native_speed_mps, 138.0, 0.15, "Fox Walk native speed");
+    within(run.native_speed_mps, 227.0, 0.2, "Fox Run native speed");
+    assert!(
+        run.native_speed_mps > 1.3 * walk.native_speed_mps,
+        "the run is faster"
+    );
+    // A walk footfall sequence: the four stance times spread over the
+    // cycle, no two legs within 0.1 cycle of each other.
+    let mut stances: Vec<f32> = walk.legs.iter().map(|l| l.stance_time).collect();
+    stances.sort_by(f32::total_cmp);
+    for i in 0..4 {
+        let gap = cyclic(stances[(i + 1) % 4] - stances[i]);
+        assert!(gap > 0.1, "stance times {stances:?} bunch together");
+    }
+    // Diagonal legs alternate: left-front and right-front half a cycle apart ± 0.15.
+    let by = |n: &str| walk.legs[rig.legs.iter().position(|l| l.name == n).unwrap()].stance_time;
+    let fronts = cyclic(by("front_left") - by("front_right"));
+    assert!((fronts - 0.5).abs() < 0.15, "front legs {fronts} apart");
+    let hinds = cyclic(by("hind_left") - by("hind_right"));
+    assert!((hinds - 0.5).abs() < 0.15, "hind legs {hinds} apart");
+    // Survey (looking around on the spot) is the fox's grounded pose.
+    assert_eq!(analyse(&m, &rig, "Survey").kind, ClipKind::Grounded);
+}
+
+#[test]
+fn robot_walking_and_running() {
+    let (m, rig) = load("RobotExpressive.glb");
+    let walk = analyse(&m, &rig, "Walking");
+    let run = analyse(&m, &rig, "Running");
+    assert_forward_cycle(&walk);
+    assert_forward_cycle(&run);
+    within(
+        walk.native_speed_mps,
+        5.06,
+        0.1,
+        "Robot Walking native speed",
+    );
+    within(
+        run.native_speed_mps,
+        6.65,
+        0.1,
+        "Robot Running native speed",
+    );
+    // The two feet alternate.
+    let d = cyclic(walk.legs[0].stance_time - walk.legs[1].stance_time);
+    assert!((d - 0.5).abs() < 0.1, "feet {d} apart");
+    // Idle-like clips are grounded; actions are reported, not forced
+    // into cycles.
+    for c in ["Idle", "Yes", "No"] {
+        assert_eq!(analyse(&m, &rig, c).kind, ClipKind::Grounded, "{c}");
+    }
+    for c in [
+        "Jump", "Wave", "Dance", "Death", "Sitting", "ThumbsUp", "Punch",
+    ] {
+        let a = analyse(&m, &rig, c);
+        assert_eq!(a.kind, ClipKind::Other, "{c}");
+        assert!(a.reason.is_some(), "{c} says why");
+    }
+}

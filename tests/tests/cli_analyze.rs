@@ -1,0 +1,143 @@
+//! `footfall analyze` through the real binary: the JSON contract, plots,
+//! rig files, clip selection and errors.
+
+use footfall_tests::{data_path, footfall, footfall_ok, scratch_dir};
+use serde_json::Value;
+
+fn analyze_json(args: &[&str]) -> Value {
+    let mut a = vec!["analyze"];
+    a.extend_from_slice(args);
+    a.push("--json");
+    serde_json::from_str(&footfall_ok(&a)).expect("valid JSON")
+}
+
+fn clip<'a>(v: &'a Value, name: &str) -> &'a Value {
+    v["clips"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["name"] == name)
+        .unwrap_or_else(|| panic!("clip {name}"))
+}
+
+/// The fields the issue fixes, with their types.
+fn assert_contract(v: &Value) {
+    for l in v["legs"].as_array().expect("legs") {
+        for k in ["name", "hip", "ankle", "toe"] {
+            assert!(l[k].is_string(), "leg.{k}");
+        }
+        assert!(l["foot_length_m"].as_f64().unwrap() > 0.0);
+        assert!(l["foot_width_m"].as_f64().unwrap() > 0.0);
+    }
+    for c in v["clips"].as_array().expect("clips") {
+        assert!(["cycle", "grounded", "other"].contains(&c["kind"].as_str().unwrap()));
+        for k in ["duration_s", "cycle_distance_m", "native_speed_mps"] {
+            assert!(c[k].as_f64().is_some(), "clip.{k}");
+        }
+        assert_eq!(c["cycle_direction"].as_array().unwrap().len(), 3);
+        if c["kind"] == "other" {
+            assert!(c["reason"].is_string(), "other clips say why");
+        }
+        for l in c["legs"].as_array().unwrap() {
+            for k in [
+                "stance_time",
+                "lift_time",
+                "liftoff_time",
+                "strike_time",
+                "land_time",
+                "postlift_time",
+                "preland_time",
+                "cycle_distance_m",
+            ] {
+                assert!(l[k].as_f64().is_some(), "leg.{k}");
+            }
+            assert_eq!(l["stance_position"].as_array().unwrap().len(), 3);
+        }
+    }
+}
+
+#[test]
+fn builtin_biped_analyses_to_its_truth() {
+    let v = analyze_json(&["biped"]);
+    assert_contract(&v);
+    assert_eq!(v["legs"].as_array().unwrap().len(), 2);
+    assert_eq!(clip(&v, "idle")["kind"], "grounded");
+    for (name, speed) in [("walk", 1.4), ("run", 3.5)] {
+        let c = clip(&v, name);
+        assert_eq!(c["kind"], "cycle");
+        let s = c["native_speed_mps"].as_f64().unwrap();
+        assert!((s - speed).abs() / speed < 0.02, "{name}: {s}");
+    }
+}
+
+#[test]
+fn plots_rig_files_and_clip_selection() {
+    let dir = scratch_dir("analyze");
+    let svg = dir.join("svg");
+    let rig = dir.join("rig.json");
+    let first = analyze_json(&[
+        "quadruped",
+        "--svg",
+        svg.to_str().unwrap(),
+        "--write-rig",
+        rig.to_str().unwrap(),
+    ]);
+    for c in ["idle", "walk", "run"] {
+        let text = std::fs::read_to_string(svg.join(format!("{c}.svg"))).expect("plot written");
+        assert!(text.starts_with("<svg") && text.contains("polyline"), "{c}");
+        if c != "idle" {
+            assert!(
+                text.contains("liftoff") && text.contains("strike"),
+                "{c} plot labels key times"
+            );
+        }
+    }
+    // The written rig, read back, gives the same analysis.
+    let again = analyze_json(&["quadruped", "--rig", rig.to_str().unwrap()]);
+    assert_eq!(first, again);
+    // One clip only.
+    let only = analyze_json(&["quadruped", "--clip", "walk"]);
+    assert_eq!(only["clips"].as_array().unwrap().len(), 1);
+    // Unknown clip: an error that lists the real ones.
+    let out = footfall(&["analyze", "quadruped", "--clip", "gallop"]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("gallop") && err.contains("walk"), "{err}");
+    // A broken rig file is an error naming the file.
+    std::fs::write(
+        &rig,
+        "{\"legs\": [{\"name\": \"x\", \"hip\": \"nope\", \"ankle\": \"nope\"}]}",
+    )
+    .unwrap();
+    let out = footfall(&["analyze", "quadruped", "--rig", rig.to_str().unwrap()]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("nope"));
+}
+
+#[test]
+fn real_files_analyse() {
+    let fox = analyze_json(&[data_path("Fox.glb").to_str().unwrap()]);
+    assert_contract(&fox);
+    assert_eq!(fox["legs"].as_array().unwrap().len(), 4);
+    for c in ["Walk", "Run"] {
+        assert_eq!(
+            clip(&fox, c)["kind"],
+            "cycle",
+            "Fox {c}: {}",
+            clip(&fox, c)["reason"]
+        );
+    }
+    let robot = analyze_json(&[data_path("RobotExpressive.glb").to_str().unwrap()]);
+    assert_contract(&robot);
+    assert_eq!(robot["legs"].as_array().unwrap().len(), 2);
+    for c in ["Walking", "Running"] {
+        assert_eq!(
+            clip(&robot, c)["kind"],
+            "cycle",
+            "Robot {c}: {}",
+            clip(&robot, c)["reason"]
+        );
+    }
+    let text = footfall_ok(&["analyze", data_path("Fox.glb").to_str().unwrap()]);
+    assert!(text.contains("liftoff") && text.contains("Walk"), "{text}");
+}
