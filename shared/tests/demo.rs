@@ -473,8 +473,8 @@ fn quadruped_walks_in_lateral_sequence_and_trots_in_diagonals() {
 fn hexapod_steps_in_alternating_tripods() {
     let demo = build("hexapod", &DemoOptions::default());
     let leg = |name: &str| demo.legs.iter().position(|l| l.name == name).expect("leg");
-    let a = ["front_left", "mid_right", "rear_left"].map(leg);
-    let b = ["front_right", "mid_left", "rear_right"].map(leg);
+    let a = ["front_left", "mid_right", "hind_left"].map(leg);
+    let b = ["front_right", "mid_left", "hind_right"].map(leg);
     for l in &demo.legs {
         assert_eq!(
             (l.ankle.as_str(), l.heel_offset),

@@ -74,9 +74,8 @@ fn builtins_match_their_truth() {
             names(&rig)
         );
         for truth in &d.legs {
-            // The hexapod's generator says "rear"; detection names every
-            // character by one scheme, where the back pair is "hind".
-            let wanted = truth.name.replace("rear_", "hind_");
+            // Detection names legs by geometry with the generator's scheme.
+            let wanted = truth.name.clone();
             let l = leg(&rig, &wanted);
             let what = format!("{character} {wanted}");
             assert_eq!(name(&d.model, l.hip), truth.hip, "{what} hip");
@@ -919,7 +918,7 @@ fn meshless_builtins_find_the_same_joints() {
         let rig = detect(&model).unwrap_or_else(|e| panic!("{character}: {e}"));
         assert_eq!(rig.legs.len(), d.legs.len());
         for truth in &d.legs {
-            let l = leg(&rig, &truth.name.replace("rear_", "hind_"));
+            let l = leg(&rig, &truth.name);
             assert_eq!(name(&model, l.ankle), truth.ankle, "{character}");
             assert_eq!(name(&model, l.toe), truth.toe, "{character}");
             assert_eq!(name(&model, l.hip), truth.hip, "{character}");

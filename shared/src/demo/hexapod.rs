@@ -2,7 +2,7 @@
 //! tibia, tip) reaching about 0.25 m out, splayed forward, sideways and
 //! back; 26 joints. Feet are points: a small pad under each tip.
 //!
-//! Both gaits are alternating tripods, front-left + mid-right + rear-left
+//! Both gaits are alternating tripods, front-left + mid-right + hind-left
 //! against the other three: a walk at 0.3 m/s with 60 % stance (a short
 //! six-leg support between tripods) and a run at 0.7 m/s with 50 %.
 
@@ -26,7 +26,7 @@ const PAD_HALF: f32 = 0.01;
 enum Pair {
     Front,
     Mid,
-    Rear,
+    Hind,
 }
 
 impl Pair {
@@ -34,7 +34,7 @@ impl Pair {
         match self {
             Pair::Front => "front",
             Pair::Mid => "mid",
-            Pair::Rear => "rear",
+            Pair::Hind => "hind",
         }
     }
 
@@ -44,7 +44,7 @@ impl Pair {
         match self {
             Pair::Front => (0.09, 0.6),
             Pair::Mid => (0.0, 0.0),
-            Pair::Rear => (-0.09, -0.6),
+            Pair::Hind => (-0.09, -0.6),
         }
     }
 }
@@ -54,10 +54,10 @@ impl Pair {
 const LEGS: [(Pair, Side, u8); 6] = [
     (Pair::Front, Side::Left, 0),
     (Pair::Mid, Side::Left, 1),
-    (Pair::Rear, Side::Left, 0),
+    (Pair::Hind, Side::Left, 0),
     (Pair::Front, Side::Right, 1),
     (Pair::Mid, Side::Right, 0),
-    (Pair::Rear, Side::Right, 1),
+    (Pair::Hind, Side::Right, 1),
 ];
 
 fn leg_name(pair: Pair, side: Side) -> String {
