@@ -57,7 +57,9 @@ fn at(h: &[f32], i: isize) -> f32 {
 /// for the sample of greatest upward bend of the height curve (second
 /// difference over `spread` samples, normalised by `atan(d / range)`),
 /// stopping once the height passes `threshold`. Returns the offset in
-/// samples, or `None` if the height never passes the threshold.
+/// samples, refined to a fraction of a sample by a parabola through the
+/// bend at the best sample and its neighbours, or `None` if the height
+/// never passes the threshold.
 fn bend_search(
     h: &[f32],
     stance: usize,
@@ -65,23 +67,37 @@ fn bend_search(
     spread: usize,
     range: f32,
     threshold: f32,
-) -> Option<usize> {
+) -> Option<f32> {
     let n = h.len();
     let s = spread as isize;
+    let bend = |k: isize| {
+        let i = stance as isize + dir * k;
+        at(h, i + dir * s) - 2.0 * at(h, i) + at(h, i - dir * s)
+    };
     let mut best = (f32::MIN, 0usize);
     for k in 0..n {
         let i = stance as isize + dir * k as isize;
         let y = at(h, i);
         if y > threshold {
-            return Some(if best.0 == f32::MIN { k } else { best.1 });
+            if best.0 == f32::MIN {
+                return Some(k as f32);
+            }
+            let k = best.1 as isize;
+            let (a, b, c) = (bend(k - 1), bend(k), bend(k + 1));
+            let curvature = a - 2.0 * b + c;
+            let delta = if curvature < 0.0 {
+                (0.5 * (a - c) / curvature).clamp(-0.5, 0.5)
+            } else {
+                0.0
+            };
+            return Some((k as f32 + delta).max(0.0));
         }
         // Only where the curve rises ahead in the search direction: a bend
         // behind us (the other end of the planted phase, when stance sits
         // near it) is not this lift or strike.
         let ahead = at(h, i + dir * s);
         if ahead - y > 0.01 * range {
-            let d2 = ahead - 2.0 * y + at(h, i - dir * s);
-            let score = (d2 / range).atan();
+            let score = (bend(k as isize) / range).atan();
             if score > best.0 {
                 best = (score, k);
             }
@@ -247,12 +263,15 @@ pub fn key_times(
     let c1 = linear_end(base, stance, 1, spread, options.linear_tolerance);
     let c2 = linear_end(base, stance, -1, spread, options.linear_tolerance);
 
-    let to_f = |k: usize| k as f32 / nf;
-    let lift = to_f(*fwd.iter().min().unwrap_or(&0));
-    let liftoff = to_f((*fwd.iter().max().unwrap_or(&0)).min(c1)).max(lift);
+    let to_f = |k: f32| k / nf;
+    let (c1, c2) = (c1 as f32, c2 as f32);
+    let min = |v: &[f32]| v.iter().copied().fold(f32::MAX, f32::min);
+    let max = |v: &[f32]| v.iter().copied().fold(0.0, f32::max);
+    let lift = to_f(min(&fwd));
+    let liftoff = to_f(max(&fwd).min(c1)).max(lift);
     // Backwards offsets: the larger reaches earlier in the cycle.
-    let strike = 1.0 - to_f((*back.iter().max().unwrap_or(&0)).min(c2));
-    let land = (1.0 - to_f(*back.iter().min().unwrap_or(&0))).max(strike);
+    let strike = 1.0 - to_f(max(&back).min(c2));
+    let land = (1.0 - to_f(min(&back))).max(strike);
     let strike = strike.max(liftoff);
     let e = options.min_roll;
     Ok(KeyTimes {
