@@ -32,28 +32,7 @@ enum Command {
         bvh_scale: f32,
     },
     /// Analyse every walk/run cycle of a model: legs, key times, native speed (SPEC §2).
-    Analyze {
-        /// A .glb/.gltf or .bvh file, or a built-in character.
-        model: String,
-        /// Print JSON instead of tables.
-        #[arg(long)]
-        json: bool,
-        /// Use this rig file instead of detecting the legs.
-        #[arg(long, value_name = "RIG.json")]
-        rig: Option<PathBuf>,
-        /// Write the rig used (detected or given) as a rig file.
-        #[arg(long, value_name = "OUT.json")]
-        write_rig: Option<PathBuf>,
-        /// Write one SVG plot per clip into this directory.
-        #[arg(long, value_name = "DIR")]
-        svg: Option<PathBuf>,
-        /// Analyse only these clips (repeatable).
-        #[arg(long = "clip", value_name = "NAME")]
-        clips: Vec<String>,
-        /// Scale applied to BVH offsets and positions.
-        #[arg(long, default_value_t = 1.0)]
-        bvh_scale: f32,
-    },
+    Analyze(commands::analyze::Args),
     /// Write a built-in demo character with its clips and meshes as GLB.
     ExportDemo {
         /// biped, quadruped or hexapod.
@@ -74,23 +53,7 @@ fn main() -> ExitCode {
             json,
             bvh_scale,
         } => commands::inspect::run(&model, json, bvh_scale),
-        Command::Analyze {
-            model,
-            json,
-            rig,
-            write_rig,
-            svg,
-            clips,
-            bvh_scale,
-        } => commands::analyze::run(commands::analyze::Args {
-            model,
-            json,
-            rig,
-            write_rig,
-            svg,
-            clips,
-            bvh_scale,
-        }),
+        Command::Analyze(args) => commands::analyze::run(args),
         Command::ExportDemo { name, out, fps } => commands::export_demo::run(&name, &out, fps),
     };
     match result {

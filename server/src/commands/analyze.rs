@@ -9,13 +9,27 @@ use footfall::{
 };
 use std::path::PathBuf;
 
+#[derive(clap::Args)]
 pub struct Args {
+    /// A .glb/.gltf or .bvh file, or a built-in character.
     pub model: String,
+    /// Print JSON instead of tables.
+    #[arg(long)]
     pub json: bool,
+    /// Use this rig file instead of detecting the legs.
+    #[arg(long, value_name = "RIG.json")]
     pub rig: Option<PathBuf>,
+    /// Write the rig used (detected or given) as a rig file.
+    #[arg(long, value_name = "OUT.json")]
     pub write_rig: Option<PathBuf>,
+    /// Write one SVG plot per clip into this directory.
+    #[arg(long, value_name = "DIR")]
     pub svg: Option<PathBuf>,
+    /// Analyse only these clips (repeatable).
+    #[arg(long = "clip", value_name = "NAME")]
     pub clips: Vec<String>,
+    /// Scale applied to BVH offsets and positions.
+    #[arg(long, default_value_t = 1.0)]
     pub bvh_scale: f32,
 }
 
