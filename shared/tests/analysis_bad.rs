@@ -41,10 +41,11 @@ fn analyse(d: &Demo, rig: &Rig, clip: &Clip) -> ClipAnalysis {
     analysis::analyse(&d.model, clip, rig, &AnalysisOptions::default()).expect("analysis runs")
 }
 
-/// A clip holding one pose of the walk (one key per track, duration 0).
-fn one_frame(d: &Demo, t: f32) -> Clip {
-    let walk = d.model.clip("walk").unwrap();
-    let tracks = walk
+/// A clip holding one pose of `clip` at time `t` (one key per track, so
+/// its duration is 0).
+fn single_pose(d: &Demo, clip: &str, t: f32, interpolation: Interpolation) -> Clip {
+    let source = d.model.clip(clip).unwrap();
+    let tracks = source
         .tracks()
         .iter()
         .map(|tr| {
@@ -54,17 +55,10 @@ fn one_frame(d: &Demo, t: f32) -> Clip {
             } else {
                 v.truncate().to_array().to_vec()
             };
-            Track::new(
-                tr.joint(),
-                tr.property(),
-                Interpolation::Linear,
-                vec![0.0],
-                values,
-            )
-            .unwrap()
+            Track::new(tr.joint(), tr.property(), interpolation, vec![0.0], values).unwrap()
         })
         .collect();
-    Clip::new("one frame", tracks, &d.model.skeleton).unwrap()
+    Clip::new("single pose", tracks, &d.model.skeleton).unwrap()
 }
 
 #[test]
@@ -72,7 +66,11 @@ fn a_single_frame_is_a_pose_not_a_cycle() {
     let d = demo::build("biped", &Default::default()).unwrap();
     let rig = truth_rig(&d);
     // Mid-stride: one foot in the air.
-    let a = analyse(&d, &rig, &one_frame(&d, 0.3));
+    let a = analyse(
+        &d,
+        &rig,
+        &single_pose(&d, "walk", 0.3, Interpolation::Linear),
+    );
     assert_eq!(a.duration_s, 0.0);
     assert_ne!(a.kind, ClipKind::Cycle);
     assert_eq!(a.native_speed_mps, 0.0);
@@ -83,28 +81,7 @@ fn a_single_frame_is_a_pose_not_a_cycle() {
 fn a_clip_without_keys_after_zero_is_zero_length() {
     let d = demo::build("hexapod", &Default::default()).unwrap();
     let rig = truth_rig(&d);
-    let idle = d.model.clip("idle").unwrap();
-    let tracks = idle
-        .tracks()
-        .iter()
-        .map(|tr| {
-            let v = tr.sample(0.0);
-            let values = if tr.property() == Property::Rotation {
-                v.to_array().to_vec()
-            } else {
-                v.truncate().to_array().to_vec()
-            };
-            Track::new(
-                tr.joint(),
-                tr.property(),
-                Interpolation::Step,
-                vec![0.0],
-                values,
-            )
-            .unwrap()
-        })
-        .collect();
-    let clip = Clip::new("zero", tracks, &d.model.skeleton).unwrap();
+    let clip = single_pose(&d, "idle", 0.0, Interpolation::Step);
     let a = analyse(&d, &rig, &clip);
     assert_eq!(a.kind, ClipKind::Grounded, "{:?}", a.reason);
     assert_finite(&a, &rig, &d);
