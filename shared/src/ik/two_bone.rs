@@ -1,0 +1,286 @@
+//! Analytic two-segment IK that keeps the animated knee plane.
+//!
+//! The classic law-of-cosines solution, in the form that turns the leg as
+//! a whole instead of re-deriving the knee direction: first open or close
+//! the hip and knee angles *within the animated knee plane* until the
+//! hip→ankle distance equals the hip→target distance, then swing the
+//! whole leg about the hip so the ankle lands on the target. Whatever
+//! twist and knee direction the animator gave survive, only rotated by
+//! that final swing (Holden, "Simple Two Joint IK"; Johansen 2009 §6).
+
+use glam::{Quat, Vec3};
+
+/// The three joint positions of a leg in the current (animated) pose, in
+/// one common space (model or world).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TwoBone {
+    pub hip: Vec3,
+    pub knee: Vec3,
+    pub ankle: Vec3,
+}
+
+/// Rotations to pre-multiply onto the hip's and the knee's global
+/// rotations (same space as the positions), and where the ankle ends up.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TwoBoneSolution {
+    pub hip: Quat,
+    pub knee: Quat,
+    /// The ankle after applying the rotations: the target, or the nearest
+    /// reachable point on the line from the hip towards it.
+    pub ankle: Vec3,
+    /// True when the target was out of reach (too far or too near).
+    pub clamped: bool,
+}
+
+/// Fraction of the full length kept in reserve so the knee never locks
+/// straight (a straight knee has no defined bend direction).
+const MAX_EXTENSION: f32 = 0.999;
+
+/// Solves the leg for `target`. `pole` is used only when the animated leg
+/// is straight, so its knee plane is undefined: the knee then bends
+/// towards `pole` (e.g. the character's forward for a human knee).
+pub fn solve_two_bone(leg: &TwoBone, target: Vec3, pole: Vec3) -> TwoBoneSolution {
+    let TwoBone {
+        hip: a,
+        knee: b,
+        ankle: c,
+    } = *leg;
+    let l1 = (b - a).length();
+    let l2 = (c - b).length();
+    let identity = TwoBoneSolution {
+        hip: Quat::IDENTITY,
+        knee: Quat::IDENTITY,
+        ankle: c,
+        clamped: true,
+    };
+    if !(l1 > 1e-6
+        && l2 > 1e-6
+        && target.is_finite()
+        && a.is_finite()
+        && b.is_finite()
+        && c.is_finite())
+    {
+        return identity;
+    }
+    let min_reach = (l1 - l2).abs() * 1.001 + 1e-6;
+    let max_reach = (l1 + l2) * MAX_EXTENSION;
+    let wanted = (target - a).length();
+    let d = wanted.clamp(min_reach, max_reach);
+    let clamped = (d - wanted).abs() > 1e-6;
+
+    // The knee plane: spanned by hip→ankle and hip→knee as animated.
+    let ac = c - a;
+    let ab = b - a;
+    let mut axis = ac.cross(ab);
+    if axis.length_squared() < 1e-12 * (l1 * l1 * l2 * l2) {
+        // Straight leg: bend towards the pole.
+        axis = ac.cross(pole - a).normalize_or_zero();
+        if axis == Vec3::ZERO {
+            axis = ac.any_orthonormal_vector();
+        }
+    }
+    let axis = axis.normalize();
+
+    let angle = |u: Vec3, v: Vec3| u.normalize().dot(v.normalize()).clamp(-1.0, 1.0).acos();
+    let cos_clamp = |x: f32| x.clamp(-1.0, 1.0).acos();
+    // Current and wanted angle at the hip (between hip→ankle and
+    // hip→knee) and at the knee (between knee→hip and knee→ankle).
+    let hip_now = if ac.length_squared() > 1e-12 {
+        angle(ac, ab)
+    } else {
+        0.0
+    };
+    let knee_now = angle(a - b, c - b);
+    let hip_want = cos_clamp((l1 * l1 + d * d - l2 * l2) / (2.0 * l1 * d));
+    let knee_want = cos_clamp((l1 * l1 + l2 * l2 - d * d) / (2.0 * l1 * l2));
+
+    // With axis = ac × ab, turning hip→knee by +θ about it moves it away
+    // from hip→ankle (the hip angle opens by θ), and turning knee→ankle by
+    // +φ opens the knee angle by φ.
+    let r_hip = Quat::from_axis_angle(axis, hip_want - hip_now);
+    let r_knee = Quat::from_axis_angle(axis, knee_want - knee_now);
+    // Where the ankle is after the bend, then swing it onto the target.
+    let b1 = a + r_hip * ab;
+    let c1 = b1 + r_hip * (r_knee * (c - b));
+    let dir_target = (target - a).normalize_or(ac.normalize_or(Vec3::NEG_Y));
+    let swing = Quat::from_rotation_arc((c1 - a).normalize_or(dir_target), dir_target);
+    let hip = swing * r_hip;
+    let ankle = a + dir_target * d;
+    TwoBoneSolution {
+        hip,
+        knee: hip * r_knee * hip.inverse(),
+        ankle,
+        clamped,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn leg() -> TwoBone {
+        // Hip at 1 m, knee bent forward, ankle under the hip.
+        TwoBone {
+            hip: Vec3::new(0.0, 1.0, 0.0),
+            knee: Vec3::new(0.0, 0.55, 0.12),
+            ankle: Vec3::new(0.0, 0.1, 0.0),
+        }
+    }
+
+    /// Applies a solution the way a pose would: the hip rotation turns the
+    /// whole leg about the hip, the knee rotation the shin about the knee
+    /// (after the hip's turn).
+    fn apply(l: &TwoBone, s: &TwoBoneSolution) -> TwoBone {
+        let knee = l.hip + s.hip * (l.knee - l.hip);
+        let ankle = knee + s.knee * (s.hip * (l.ankle - l.knee));
+        TwoBone {
+            hip: l.hip,
+            knee,
+            ankle,
+        }
+    }
+
+    #[test]
+    fn reaches_targets_exactly_and_keeps_segment_lengths() {
+        let l = leg();
+        let (l1, l2) = ((l.knee - l.hip).length(), (l.ankle - l.knee).length());
+        for target in [
+            Vec3::new(0.0, 0.2, 0.3),
+            Vec3::new(0.1, 0.4, -0.2),
+            Vec3::new(-0.15, 0.2, 0.1),
+            Vec3::new(0.0, 0.9, 0.2),
+        ] {
+            let s = solve_two_bone(&l, target, Vec3::Z);
+            assert!(!s.clamped, "{target}");
+            let r = apply(&l, &s);
+            assert!(
+                (r.ankle - target).length() < 1e-4,
+                "{target}: reached {}",
+                r.ankle
+            );
+            assert!((s.ankle - target).length() < 1e-4);
+            assert!(((r.knee - r.hip).length() - l1).abs() < 1e-5);
+            assert!(((r.ankle - r.knee).length() - l2).abs() < 1e-5);
+        }
+    }
+
+    #[test]
+    fn random_legs_reach_random_targets() {
+        let mut x = 0x853c49e6748fea9bu64;
+        let mut rnd = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0
+        };
+        for _ in 0..2000 {
+            let mut v = || Vec3::new(rnd(), rnd(), rnd());
+            let hip = v();
+            let knee = hip + v() * 0.5;
+            let ankle = knee + v() * 0.5;
+            let dir = v().normalize_or(Vec3::X);
+            let u = rnd() * 0.5 + 0.5;
+            let l = TwoBone { hip, knee, ankle };
+            let (l1, l2) = ((knee - hip).length(), (ankle - knee).length());
+            // Strictly inside the reachable shell.
+            let (lo, hi) = ((l1 - l2).abs(), l1 + l2);
+            let target = hip + dir * (lo + (hi - lo) * (0.05 + 0.9 * u));
+            let s = solve_two_bone(&l, target, Vec3::Z);
+            let r = apply(&l, &s);
+            if !s.clamped {
+                assert!(
+                    (r.ankle - target).length() < 1e-3 * hi.max(0.1),
+                    "{l:?} -> {target}: {}",
+                    r.ankle
+                );
+            }
+            assert!(((r.knee - r.hip).length() - l1).abs() < 1e-4);
+            assert!(((r.ankle - r.knee).length() - l2).abs() < 1e-4);
+        }
+    }
+
+    #[test]
+    fn keeps_the_animated_knee_plane() {
+        let l = leg();
+        // Target straight below but nearer: the knee must bend further in
+        // its own plane (x = 0), forwards, not sideways.
+        let s = solve_two_bone(&l, Vec3::new(0.0, 0.3, 0.0), Vec3::Z);
+        let r = apply(&l, &s);
+        assert!(r.knee.x.abs() < 1e-5, "knee left its plane: {}", r.knee);
+        assert!(
+            r.knee.z > l.knee.z,
+            "knee bends further forward: {}",
+            r.knee
+        );
+    }
+
+    #[test]
+    fn target_where_the_ankle_already_is_changes_nothing() {
+        let l = leg();
+        let s = solve_two_bone(&l, l.ankle, Vec3::Z);
+        assert!(s.hip.angle_between(Quat::IDENTITY) < 1e-3);
+        assert!(s.knee.angle_between(Quat::IDENTITY) < 1e-3);
+    }
+
+    #[test]
+    fn out_of_reach_is_clamped_towards_the_target() {
+        let l = leg();
+        let far = Vec3::new(0.0, -2.0, 0.5);
+        let s = solve_two_bone(&l, far, Vec3::Z);
+        assert!(s.clamped);
+        let r = apply(&l, &s);
+        let dir = (far - l.hip).normalize();
+        assert!(
+            (r.ankle - l.hip).normalize().dot(dir) > 0.9999,
+            "points at the target"
+        );
+        // Nearer than the difference of the segments: folded as far as
+        // they allow, still pointing at the target.
+        let uneven = TwoBone {
+            ankle: l.knee + (l.ankle - l.knee) * 0.5,
+            ..l
+        };
+        let near = l.hip + Vec3::new(0.0, -0.05, 0.0);
+        let s = solve_two_bone(&uneven, near, Vec3::Z);
+        assert!(s.clamped);
+        let r = apply(&uneven, &s);
+        assert!(
+            (r.ankle - l.hip).normalize().dot(Vec3::NEG_Y) > 0.999,
+            "{}",
+            r.ankle
+        );
+    }
+
+    #[test]
+    fn a_straight_leg_bends_towards_the_pole() {
+        let l = TwoBone {
+            hip: Vec3::new(0.0, 1.0, 0.0),
+            knee: Vec3::new(0.0, 0.5, 0.0),
+            ankle: Vec3::new(0.0, 0.0, 0.0),
+        };
+        let s = solve_two_bone(&l, Vec3::new(0.0, 0.3, 0.0), Vec3::new(0.0, 0.5, 1.0));
+        let r = apply(&l, &s);
+        assert!((r.ankle - Vec3::new(0.0, 0.3, 0.0)).length() < 1e-4);
+        assert!(
+            r.knee.z > 0.1 && r.knee.x.abs() < 1e-5,
+            "knee bends forward: {}",
+            r.knee
+        );
+    }
+
+    #[test]
+    fn bad_input_is_left_alone() {
+        let l = leg();
+        for t in [Vec3::NAN, Vec3::INFINITY] {
+            let s = solve_two_bone(&l, t, Vec3::Z);
+            assert_eq!(s.hip, Quat::IDENTITY);
+            assert_eq!(s.ankle, l.ankle);
+        }
+        let zero = TwoBone {
+            hip: Vec3::ZERO,
+            knee: Vec3::ZERO,
+            ankle: Vec3::ZERO,
+        };
+        assert!(solve_two_bone(&zero, Vec3::ONE, Vec3::Z).ankle.is_finite());
+    }
+}
