@@ -23,6 +23,7 @@ pub mod demo;
 
 mod error;
 pub mod export;
+pub mod footstep;
 pub mod ik;
 pub mod import;
 pub mod inspect;
