@@ -2,8 +2,12 @@
 //! the target the footstep and step-path stages chose, keeping the
 //! animator's pose as far as possible.
 
+pub mod caps;
 pub mod chain;
+pub mod hips;
 pub mod two_bone;
 
+pub use caps::{cap_displacement, cap_rotation};
 pub use chain::{solve_chain, ChainSolution};
+pub use hips::{hip_lowering, Reach};
 pub use two_bone::{solve_two_bone, TwoBone, TwoBoneSolution};
