@@ -30,6 +30,7 @@ pub mod inspect;
 pub mod math;
 
 pub mod model;
+pub mod params;
 pub mod pose;
 pub mod rig;
 pub mod skeleton;
