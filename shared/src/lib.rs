@@ -34,6 +34,7 @@ pub mod params;
 pub mod pose;
 pub mod rig;
 pub mod skeleton;
+pub mod step_path;
 mod transform;
 
 pub use clip::{Clip, Interpolation, Property, Track, Wrap};

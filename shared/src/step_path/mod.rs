@@ -1,0 +1,6 @@
+//! SPEC 4.3: the foot's path through the air from one footprint to the
+//! next, shaped like the animator's step and bent over what lies between.
+
+pub mod arc;
+
+pub use arc::{flight_point, obstacle_lift, sample_trajectory, FlightEnds};
