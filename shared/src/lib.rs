@@ -18,6 +18,7 @@
 //!   ground truth.
 
 pub mod analysis;
+pub mod blend;
 pub mod body;
 pub mod clip;
 pub mod demo;
