@@ -18,8 +18,8 @@
 //!   ground truth.
 
 pub mod analysis;
-pub mod blend;
 pub mod body;
+pub mod blend;
 pub mod clip;
 pub mod demo;
 
@@ -37,6 +37,7 @@ pub mod pose;
 pub mod rig;
 pub mod skeleton;
 pub mod step_path;
+pub mod terrain;
 mod transform;
 
 pub use clip::{Clip, Interpolation, Property, Track, Wrap};

@@ -1,0 +1,97 @@
+//! Several grounds as one: a floor plus crates, a heightfield plus a level
+//! mesh. The nearest hit wins; on an exact tie the earlier member wins, so
+//! the answer never depends on anything but the order given.
+
+use super::{safe_inverse, Aabb, Ground, Hit, Ray};
+
+#[derive(Default)]
+pub struct Compound {
+    parts: Vec<(Aabb, Box<dyn Ground>)>,
+}
+
+impl Compound {
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Adds a ground; its bounds are cached for culling.
+    pub fn push(&mut self, ground: impl Ground + 'static) -> &mut Self {
+        let b = ground.bounds();
+        self.parts.push((b, Box::new(ground)));
+        self
+    }
+
+    /// Builder form of [`Compound::push`].
+    pub fn with(mut self, ground: impl Ground + 'static) -> Self {
+        self.push(ground);
+        self
+    }
+
+    pub fn len(&self) -> usize {
+        self.parts.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.parts.is_empty()
+    }
+}
+
+impl Ground for Compound {
+    fn raycast(&self, ray: &Ray) -> Option<Hit> {
+        let ray = ray.normalized()?;
+        let inv = safe_inverse(ray.dir);
+        let mut best: Option<Hit> = None;
+        for (b, g) in &self.parts {
+            let limit = best.map_or(ray.max, |h| h.distance);
+            // Infinite boxes (planes) would make the slab test produce
+            // inf - inf; skip culling for them.
+            let finite = b.min.is_finite() && b.max.is_finite();
+            if finite && b.ray_interval(ray.origin, inv, limit).is_none() {
+                continue;
+            }
+            let r = Ray { max: limit, ..ray };
+            if let Some(h) = g.raycast(&r) {
+                if best.is_none_or(|b| h.distance < b.distance) {
+                    best = Some(h);
+                }
+            }
+        }
+        best
+    }
+
+    fn bounds(&self) -> Aabb {
+        self.parts
+            .iter()
+            .fold(Aabb::EMPTY, |acc, (b, _)| acc.union(b))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::terrain::{Plane, Sphere};
+    use glam::Vec3;
+
+    #[test]
+    fn compound_returns_nearest() {
+        let c = Compound::new()
+            .with(Plane::horizontal(0.0).unwrap())
+            .with(Sphere::new(Vec3::new(0.0, 1.0, 0.0), 0.5).unwrap());
+        assert_eq!(c.len(), 2);
+        let down = |x: f32| Ray::new(Vec3::new(x, 5.0, 0.0), Vec3::NEG_Y, 10.0);
+        let h = c.raycast(&down(0.0)).unwrap();
+        assert!((h.point.y - 1.5).abs() < 1e-5, "{h:?}");
+        let h = c.raycast(&down(2.0)).unwrap();
+        assert_eq!(h.point.y, 0.0);
+        // Order does not matter.
+        let c2 = Compound::new()
+            .with(Sphere::new(Vec3::new(0.0, 1.0, 0.0), 0.5).unwrap())
+            .with(Plane::horizontal(0.0).unwrap());
+        assert_eq!(c2.raycast(&down(0.0)), c.raycast(&down(0.0)));
+        assert!(c
+            .raycast(&Ray::new(Vec3::Y * 5.0, Vec3::ZERO, 1.0))
+            .is_none());
+        assert!(Compound::new().raycast(&down(0.0)).is_none());
+        assert!(Compound::new().bounds().is_empty());
+    }
+}
