@@ -1,7 +1,7 @@
 //! A [`Model`] written as a GLB file (glTF 2.0 binary) with `gltf-json`.
 //!
-//! One node per joint with its rest TRS, one skin per [`Skin`], one mesh per
-//! [`Mesh`], one animation per [`Clip`] with each track's keys and
+//! One node per joint with its rest TRS, one skin per [`Skin`](crate::Skin), one mesh per
+//! [`Mesh`](crate::Mesh), one animation per [`Clip`](crate::Clip) with each track's keys and
 //! interpolation as they are, so importing the result samples the same
 //! poses. Pure: returns bytes, writes nothing.
 

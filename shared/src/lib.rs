@@ -8,21 +8,22 @@
 //! `wasm32-unknown-unknown`, and everything in it is deterministic.
 //!
 //! Modules follow the method (see `SPEC.md` beside the project):
-//! - [`skeleton`], [`pose`], [`clip`]: joints, local/model transforms,
-//!   keyframe sampling.
-//! - [`import`]: glTF/GLB and BVH files into a [`Model`].
-//! - [`export`]: a [`Model`] written as GLB.
-//! - [`rig`]: legs, detected from geometry or read from a rig file.
-//! - [`analysis`]: SPEC §2, the cycle analysis of every clip.
-//! - [`demo`]: built-in characters whose gaits we generate, with their
-//!   ground truth.
+//! - offline: [`skeleton`], [`pose`], [`clip`] (joints, local/model
+//!   transforms, keyframe sampling); [`import`] (glTF/GLB, BVH) and
+//!   [`export`] (GLB); [`rig`] (legs, detected from geometry or read from
+//!   a rig file); [`analysis`] (SPEC §2, the cycle analysis of every clip);
+//!   [`demo`] (built-in characters whose gaits we generate, with their
+//!   ground truth); [`inspect`].
+//! - run time: [`blend`] (SPEC §3), [`footstep`] (4.1–4.2), [`step_path`]
+//!   (4.3), [`ik`] (4.4–4.5), [`body`] (4.7), [`params`] (4.8), on the
+//!   [`terrain`] they stand on.
+//! - [`math`]: cyclic time and projections.
 
 pub mod analysis;
-pub mod body;
 pub mod blend;
+pub mod body;
 pub mod clip;
 pub mod demo;
-
 mod error;
 pub mod export;
 pub mod footstep;
@@ -30,7 +31,6 @@ pub mod ik;
 pub mod import;
 pub mod inspect;
 pub mod math;
-
 pub mod model;
 pub mod params;
 pub mod pose;

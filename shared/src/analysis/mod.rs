@@ -5,7 +5,7 @@
 //! ([`stance`]), the foot base that slides along the ground whichever end
 //! of the foot is down ([`footbase`]), the key times ([`keytimes`]), and
 //! from those the slide, the cycle distance and direction, the native
-//! speed and the normalised step shape ([`cycle`]). [`classify`] decides
+//! speed and the normalised step shape ([`cycle`]). `classify` decides
 //! whether a clip is a cycle, a grounded pose or neither.
 //!
 //! Times in [`LegCycle`] are cycle fractions **relative to the leg's stance

@@ -197,7 +197,7 @@ pub fn build(name: &str, options: &DemoOptions) -> Result<Demo, Error> {
 }
 
 impl Demo {
-    /// The legs exactly as the generator built them, as a [`Rig`]: what
+    /// The legs exactly as the generator built them, as a [`Rig`](crate::Rig): what
     /// detection should find, and what the analysis is tested with so that
     /// its accuracy is measured alone.
     pub fn truth_rig(&self) -> Result<crate::Rig, Error> {

@@ -10,7 +10,7 @@
 //!
 //! The `gltf` crate parses the container and JSON and runs its validation;
 //! everything after that reads the plain JSON structs with our own checks
-//! (see [`accessor`](super::accessor) for why). Morph targets and second
+//! (see the `accessor` module for why). Morph targets and second
 //! texture-coordinate / joint sets are not imported.
 
 use super::accessor::{usize_of, Source};

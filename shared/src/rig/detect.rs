@@ -61,7 +61,7 @@
 //!    of the lowest heel or toe-tip marker: the floor the feet stand on.
 //!    SPEC's "lowest marker over all cycles" is the same on clean data,
 //!    but real cycles sink feet through the floor for a few frames (see
-//!    [`Survey::ground_height`]).
+//!    `Survey::ground_height`).
 //!
 //! Detection needs at least two legs: one leg is almost always a missed
 //! one, so it is an error (a one-legged character can still be rigged
