@@ -83,7 +83,7 @@ fn parse(bytes: &[u8]) -> Result<(json::Root, Option<Vec<u8>>), Error> {
 
 /// The `gltf` crate subtracts the header size from the declared length
 /// without checking it first; reject such headers before it sees them.
-fn check_glb_header(bytes: &[u8]) -> Result<(), Error> {
+pub(crate) fn check_glb_header(bytes: &[u8]) -> Result<(), Error> {
     if !bytes.starts_with(b"glTF") {
         return Ok(());
     }

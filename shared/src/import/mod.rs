@@ -6,5 +6,6 @@
 //! failure is a typed [`Error`](crate::Error) naming the culprit.
 
 mod accessor;
+pub(crate) use accessor::usize_of;
 pub mod bvh;
 pub mod gltf;

@@ -17,6 +17,7 @@
 //! and quantised (integer) positions are errors naming the culprit.
 
 use super::TriMesh;
+use crate::import::usize_of;
 use crate::Error;
 use base64::Engine;
 use glam::{Mat4, Quat, Vec3};
@@ -33,7 +34,7 @@ const MAX_ELEMENTS: usize = 1 << 24;
 impl TriMesh {
     /// Loads a self-contained glTF or GLB level (see the module docs).
     pub fn from_gltf(bytes: &[u8]) -> Result<TriMesh, Error> {
-        check_glb_header(bytes)?;
+        crate::import::gltf::check_glb_header(bytes)?;
         let raw = gltf::Gltf::from_slice_without_validation(bytes)
             .map_err(|e| Error::GltfFormat(e.to_string()))?;
         let blob = raw.blob;
@@ -130,32 +131,6 @@ impl TriMesh {
         }
         TriMesh::from_triangles(&tris)
     }
-}
-
-/// The `gltf` crate subtracts the header size from the declared length
-/// without checking it; reject such headers before it sees them.
-fn check_glb_header(bytes: &[u8]) -> Result<(), Error> {
-    if !bytes.starts_with(b"glTF") {
-        return Ok(());
-    }
-    if bytes.len() < 20 {
-        return Err(Error::GltfFormat(format!(
-            "GLB of {} bytes is shorter than its headers (20 bytes)",
-            bytes.len()
-        )));
-    }
-    let length = u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize;
-    if length < 20 || length > bytes.len() {
-        return Err(Error::GltfFormat(format!(
-            "GLB header declares {length} bytes but the file has {}",
-            bytes.len()
-        )));
-    }
-    Ok(())
-}
-
-fn usize_of(v: u64) -> usize {
-    usize::try_from(v).unwrap_or(usize::MAX)
 }
 
 fn load_buffers(json: &json::Root, blob: Option<&[u8]>) -> Result<Vec<Vec<u8>>, Error> {
