@@ -1,0 +1,353 @@
+//! SPEC 4.2: grounding a predicted footprint. Rays go down (along the
+//! character's up, whatever it is) at the predicted heel and toe; the
+//! footprint takes the hit heights and turns to the ground's slope.
+//! Ground steeper than the max slope is not stood on, nothing higher or
+//! lower than the max step height is stepped to, and a foot never
+//! straddles an edge: when the heel and toe land on different levels the
+//! footprint slides, along the step, onto the level that holds most of
+//! the foot. When nothing valid is found the footprint falls back towards
+//! where the foot already stands.
+
+use crate::terrain::{Ground, Hit, Ray};
+use glam::{Quat, Vec3};
+
+/// What grounding needs besides the ground.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GroundingParams {
+    /// SPEC 4.8 max step height (scaled with the model).
+    pub max_step_height: f32,
+    /// Steeper ground is ignored, radians.
+    pub max_slope: f32,
+    /// Heel and toe heights differing by more than this (× foot length)
+    /// mean an edge lies under the foot.
+    pub edge_tolerance: f32,
+}
+
+impl GroundingParams {
+    pub fn new(max_step_height: f32, max_slope_deg: f32) -> Self {
+        Self {
+            max_step_height,
+            max_slope: max_slope_deg.to_radians(),
+            edge_tolerance: 0.1,
+        }
+    }
+}
+
+/// A footprint on the ground.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Footprint {
+    /// The foot base (heel end) on the ground.
+    pub heel: Vec3,
+    /// The toe end on the ground.
+    pub toe: Vec3,
+    /// Ground normal under the foot (unit).
+    pub normal: Vec3,
+    /// Foot orientation: +Z heel → toe, +Y the ground normal.
+    pub orientation: Quat,
+}
+
+/// How the footprint was found.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Grounding {
+    /// Both ends on one walkable surface where predicted.
+    Direct,
+    /// Moved along the step off an edge.
+    OffEdge,
+    /// Nothing walkable there: moved back towards the fallback point.
+    FellBack,
+    /// Nothing walkable anywhere tried: kept at the predicted height.
+    Ungrounded,
+}
+
+/// How far above the step height the rays start: a ray that began inside
+/// a tall crate would see the floor under it, so the ray starts high
+/// enough to see the crate's top, which is then rejected as too high.
+const PROBE_ABOVE: f32 = 4.0;
+
+/// The first walkable hit straight down through `at`, within the max step
+/// height of `at`'s level.
+fn cast(ground: &dyn Ground, at: Vec3, up: Vec3, p: &GroundingParams) -> Option<Hit> {
+    let h = p.max_step_height.max(1e-4);
+    let start = h * PROBE_ABOVE;
+    let hit = ground.raycast(&Ray::new(at + up * start, -up, start + h))?;
+    let rise = (hit.point - at).dot(up);
+    (rise.abs() <= h && hit.normal.dot(up) >= p.max_slope.cos()).then_some(hit)
+}
+
+/// Grounds a foot whose base (heel end) is predicted at `heel` and whose
+/// heel → toe vector there is `foot` (both at the character's current
+/// ground level), `up` being the character's up. `fallback` is where the
+/// foot stands now: if the prediction is not walkable the footprint moves
+/// back towards it.
+pub fn ground_footprint(
+    ground: &dyn Ground,
+    heel: Vec3,
+    foot: Vec3,
+    up: Vec3,
+    fallback: Vec3,
+    params: &GroundingParams,
+) -> (Footprint, Grounding) {
+    let up = up.normalize_or(Vec3::Y);
+    let length = foot.length();
+    // Try the prediction, then points nearer the fallback.
+    for (k, f) in [0.0f32, 0.25, 0.5, 0.75, 1.0].into_iter().enumerate() {
+        let h = heel.lerp(fallback, f);
+        if let Some((fp, edge)) = try_at(ground, h, foot, up, length, params) {
+            let how = match (k, edge) {
+                (0, false) => Grounding::Direct,
+                (0, true) => Grounding::OffEdge,
+                _ => Grounding::FellBack,
+            };
+            return (fp, how);
+        }
+    }
+    let fp = Footprint {
+        heel,
+        toe: heel + foot,
+        normal: up,
+        orientation: orientation(foot, up),
+    };
+    (fp, Grounding::Ungrounded)
+}
+
+fn try_at(
+    ground: &dyn Ground,
+    heel: Vec3,
+    foot: Vec3,
+    up: Vec3,
+    length: f32,
+    p: &GroundingParams,
+) -> Option<(Footprint, bool)> {
+    let hh = cast(ground, heel, up, p);
+    let th = cast(ground, heel + foot, up, p);
+    let tol = p.edge_tolerance * length.max(1e-3);
+    match (hh, th) {
+        (Some(a), Some(b)) if coplanar(&a, &b, tol) => Some((footprint(a, b, up), false)),
+        (None, None) => None,
+        // Different levels, or one end over nothing walkable (a hole, a
+        // steep face): an edge under the foot.
+        _ => off_edge(ground, heel, foot, up, hh, th, p).map(|f| (f, true)),
+    }
+}
+
+/// Whether two hits lie on one surface: each lies within `tol` of the
+/// other's tangent plane (a slope is one surface; a step edge is not).
+fn coplanar(a: &Hit, b: &Hit, tol: f32) -> bool {
+    let d = b.point - a.point;
+    d.dot(a.normal).abs() <= tol && d.dot(b.normal).abs() <= tol
+}
+
+/// Finds the edge between the heel's and the toe's surface by bisection
+/// and slides the foot fully onto the one that holds more of it.
+fn off_edge(
+    ground: &dyn Ground,
+    heel: Vec3,
+    foot: Vec3,
+    up: Vec3,
+    hh: Option<Hit>,
+    th: Option<Hit>,
+    p: &GroundingParams,
+) -> Option<Footprint> {
+    let tol = p.edge_tolerance * foot.length();
+    // Is the point a fraction `x` along the foot on the heel's side?
+    let like_heel = |x: f32| {
+        let h = cast(ground, heel + foot * x, up, p);
+        match (&hh, &th) {
+            (Some(a), _) => h.is_some_and(|h| coplanar(a, &h, tol)),
+            (None, Some(b)) => !h.is_some_and(|h| coplanar(b, &h, tol)),
+            (None, None) => false,
+        }
+    };
+    let (mut lo, mut hi) = (0.0f32, 1.0f32); // heel level at lo, other at hi
+    for _ in 0..10 {
+        let mid = 0.5 * (lo + hi);
+        if like_heel(mid) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let edge = 0.5 * (lo + hi);
+    // More than half the foot on the heel's level: pull it back so the
+    // toe stops short of the edge; else push it forward past the edge.
+    let margin = 0.02;
+    let shift = if edge >= 0.5 {
+        -(1.0 - edge + margin)
+    } else {
+        edge + margin
+    };
+    let heel2 = heel + foot * shift;
+    let a = cast(ground, heel2, up, p)?;
+    let b = cast(ground, heel2 + foot, up, p)?;
+    coplanar(&a, &b, tol).then(|| footprint(a, b, up))
+}
+
+fn footprint(heel: Hit, toe: Hit, up: Vec3) -> Footprint {
+    let normal = (heel.normal + toe.normal).normalize_or(up);
+    let foot = toe.point - heel.point;
+    Footprint {
+        heel: heel.point,
+        toe: toe.point,
+        normal,
+        orientation: orientation(foot, normal),
+    }
+}
+
+/// +Z along the foot, +Y as close to `normal` as that allows.
+fn orientation(foot: Vec3, normal: Vec3) -> Quat {
+    let z = foot.normalize_or(Vec3::Z);
+    let x = normal.cross(z).normalize_or(Vec3::X);
+    let y = z.cross(x);
+    Quat::from_mat3(&glam::Mat3::from_cols(x, y, z)).normalize()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::terrain::{shapes, Plane};
+
+    fn params() -> GroundingParams {
+        GroundingParams::new(0.5, 60.0)
+    }
+
+    #[test]
+    fn flat_ground_direct() {
+        let g = Plane::horizontal(0.1).unwrap();
+        let (f, how) = ground_footprint(
+            &g,
+            Vec3::new(0.0, 0.0, 1.0),
+            Vec3::new(0.0, 0.0, 0.25),
+            Vec3::Y,
+            Vec3::ZERO,
+            &params(),
+        );
+        assert_eq!(how, Grounding::Direct);
+        assert!((f.heel - Vec3::new(0.0, 0.1, 1.0)).length() < 1e-5);
+        assert!((f.toe - Vec3::new(0.0, 0.1, 1.25)).length() < 1e-5);
+        assert!((f.orientation * Vec3::Z - Vec3::Z).length() < 1e-5);
+    }
+
+    #[test]
+    fn a_slope_tilts_the_footprint() {
+        let g = shapes::slope(20.0, 4.0, 6.0).unwrap();
+        // Find a point on the incline: probe along z for a tilted normal,
+        // each prediction at the height the ground has there.
+        let up = Vec3::Y;
+        let (f, how) = (-100..100)
+            .filter_map(|i| {
+                let z = i as f32 * 0.1;
+                let y = g
+                    .raycast(&Ray::new(Vec3::new(0.0, 50.0, z), -up, 100.0))?
+                    .point
+                    .y;
+                let foot = Vec3::new(0.0, 0.0, 0.25);
+                Some(ground_footprint(
+                    &g,
+                    Vec3::new(0.0, y, z),
+                    foot,
+                    up,
+                    Vec3::ZERO,
+                    &params(),
+                ))
+            })
+            .find(|(f, how)| {
+                *how == Grounding::Direct && f.normal.angle_between(up).to_degrees() > 10.0
+            })
+            .expect("a footprint on the incline");
+        assert_eq!(how, Grounding::Direct);
+        assert!(
+            (f.normal.angle_between(up).to_degrees() - 20.0).abs() < 0.5,
+            "{}",
+            f.normal
+        );
+        // The foot follows the incline.
+        let pitch = (f.toe - f.heel).normalize().y.asin().to_degrees();
+        assert!((pitch - 20.0).abs() < 0.5, "{pitch}");
+    }
+
+    #[test]
+    fn a_foot_never_straddles_a_step_edge() {
+        // Stairs: rise 0.18, tread 0.3. A foot 0.25 long whose heel is 0.1
+        // before the first riser would put its toe on the step above.
+        let g = shapes::stairs(0.18, 0.3, 4, 2.0).unwrap();
+        let foot = Vec3::new(0.0, 0.0, 0.25);
+        let up = Vec3::Y;
+        // Locate the first riser by probing.
+        let riser = (0..400)
+            .map(|i| i as f32 * 0.01 - 1.0)
+            .find(|&z| {
+                g.raycast(&Ray::new(Vec3::new(0.0, 2.0, z), -up, 4.0))
+                    .is_some_and(|h| h.point.y > 0.09)
+            })
+            .expect("a riser");
+        for (heel_z, expect_level) in [(riser - 0.05, 0.18), (riser - 0.2, 0.0)] {
+            let (f, how) = ground_footprint(
+                &g,
+                Vec3::new(0.0, 0.0, heel_z),
+                foot,
+                up,
+                Vec3::ZERO,
+                &params(),
+            );
+            assert!(
+                matches!(how, Grounding::OffEdge | Grounding::Direct),
+                "{how:?}"
+            );
+            assert!(
+                (f.heel.y - f.toe.y).abs() < 1e-3,
+                "straddles: heel {} toe {}",
+                f.heel,
+                f.toe
+            );
+            assert!(
+                (f.heel.y - expect_level).abs() < 1e-3,
+                "heel at {heel_z}: level {}",
+                f.heel.y
+            );
+        }
+    }
+
+    #[test]
+    fn too_high_or_too_steep_falls_back() {
+        // A wall of 1.2 m (above the 0.5 max step) ahead: no footprint on
+        // it; fall back towards where the foot stands.
+        let g = shapes::boxes(
+            5.0,
+            &[crate::terrain::Aabb::new(
+                Vec3::new(-1.0, 0.0, 1.0),
+                Vec3::new(1.0, 1.2, 3.0),
+            )],
+        )
+        .unwrap();
+        let (f, how) = ground_footprint(
+            &g,
+            Vec3::new(0.0, 0.0, 2.0),
+            Vec3::new(0.0, 0.0, 0.25),
+            Vec3::Y,
+            Vec3::ZERO,
+            &params(),
+        );
+        assert_eq!(how, Grounding::FellBack);
+        assert!(f.heel.y.abs() < 1e-3 && f.toe.z < 1.0, "{f:?}");
+        // Nothing at all: ungrounded, at the prediction.
+        struct Nothing;
+        impl Ground for Nothing {
+            fn raycast(&self, _: &Ray) -> Option<Hit> {
+                None
+            }
+            fn bounds(&self) -> crate::terrain::Aabb {
+                crate::terrain::Aabb::new(Vec3::ONE, Vec3::ZERO)
+            }
+        }
+        let (f, how) = ground_footprint(
+            &Nothing,
+            Vec3::new(0.0, 0.0, 1.0),
+            Vec3::Z * 0.25,
+            Vec3::Y,
+            Vec3::ZERO,
+            &params(),
+        );
+        assert_eq!(how, Grounding::Ungrounded);
+        assert_eq!(f.heel, Vec3::new(0.0, 0.0, 1.0));
+    }
+}
