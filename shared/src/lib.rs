@@ -36,6 +36,7 @@ pub mod params;
 pub mod pose;
 pub mod rig;
 pub mod skeleton;
+pub mod solver;
 pub mod step_path;
 pub mod terrain;
 mod transform;

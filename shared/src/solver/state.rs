@@ -1,0 +1,135 @@
+//! One character's state between ticks, and what a tick produces.
+
+use super::{blend_pose::BlendScratch, locomotion::Locomotion};
+use crate::{blend::WeightSmoother, footstep::Footprint, Error, ModelSpace, Pose};
+use glam::{Quat, Vec3};
+
+/// What the game tells the solver each tick (SPEC 4.9).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Input {
+    /// Root position, world space: the point on the ground under the
+    /// character.
+    pub position: Vec3,
+    /// Character space (+Y up, +Z forward) → world. Up may be any
+    /// direction (a small planet).
+    pub orientation: Quat,
+    /// World velocity, m/s.
+    pub velocity: Vec3,
+    /// Turning rate about the character's up, rad/s (positive = left).
+    pub angular_speed: f32,
+    /// Seconds since the last tick.
+    pub dt: f32,
+}
+
+/// Where in its step a leg is (SPEC 4: from the key times).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LegPhase {
+    Planted,
+    Lifting,
+    Flight,
+    Landing,
+}
+
+/// One leg after a tick: what the viewer draws and eval measures.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LegView {
+    pub phase: LegPhase,
+    /// Leg cycle time from stance, `[0, 1)`.
+    pub cycle: f32,
+    /// The footprint the foot stands on (or last stood on), world space.
+    pub footprint: Footprint,
+    /// Where the foot is going (the predicted next footprint in flight).
+    pub next: Footprint,
+    /// Where the foot left from in this flight.
+    pub previous: Footprint,
+    /// The foot base's target this tick, world space.
+    pub base_target: Vec3,
+    /// The IK could not reach the target this tick.
+    pub reach_failed: bool,
+}
+
+/// One character: owned by the world, mutated only by [`super::tick`].
+#[derive(Clone, Debug)]
+pub struct Character {
+    /// The solved pose (local transforms), written every tick.
+    pub pose: Pose,
+    /// Model-space (character-space) matrices of `pose`.
+    pub model_space: ModelSpace,
+    /// Where the model is placed this tick: character space → world,
+    /// including any hip lowering.
+    pub root_position: Vec3,
+    pub root_orientation: Quat,
+    /// Blend weights per motion (smoothed), see `Locomotion::motions`.
+    pub weights: Vec<f32>,
+    pub legs: Vec<LegView>,
+    /// Shared normalised cycle time.
+    pub phase: f32,
+    pub cycle_duration: f32,
+    pub(super) idle_time: f32,
+    pub(super) target: Vec<f32>,
+    pub(super) smoother: WeightSmoother,
+    pub(super) scratch: BlendScratch,
+    pub(super) animated: Pose,
+    pub(super) animated_space: ModelSpace,
+    pub(super) chain_rot: Vec<Quat>,
+    pub(super) chain_pos: Vec<Vec3>,
+    pub(super) last_velocity: Vec3,
+    pub(super) started: bool,
+}
+
+impl Character {
+    /// A character of asset `loco`, standing (all weight on the grounded
+    /// pose). Allocates its buffers here, once.
+    pub fn new(loco: &Locomotion) -> Result<Self, Error> {
+        let sk = &loco.model.skeleton;
+        let n = loco.motions.len();
+        let mut initial = vec![0.0; n];
+        let g = loco.motions.grounded().unwrap_or(0);
+        initial[g] = 1.0;
+        let smoother = WeightSmoother::new(&initial, loco.params.blend_smoothing)?;
+        let longest = loco
+            .rig
+            .legs
+            .iter()
+            .map(|l| l.chain.len())
+            .max()
+            .unwrap_or(0);
+        let empty = Footprint {
+            heel: Vec3::ZERO,
+            toe: Vec3::ZERO,
+            normal: Vec3::Y,
+            orientation: Quat::IDENTITY,
+        };
+        Ok(Self {
+            pose: sk.rest_pose(),
+            model_space: ModelSpace::new(sk),
+            root_position: Vec3::ZERO,
+            root_orientation: Quat::IDENTITY,
+            weights: initial.clone(),
+            legs: vec![
+                LegView {
+                    phase: LegPhase::Planted,
+                    cycle: 0.0,
+                    footprint: empty,
+                    next: empty,
+                    previous: empty,
+                    base_target: Vec3::ZERO,
+                    reach_failed: false,
+                };
+                loco.rig.legs.len()
+            ],
+            phase: 0.0,
+            cycle_duration: 1.0,
+            idle_time: 0.0,
+            target: initial,
+            smoother,
+            scratch: BlendScratch::new(loco),
+            animated: sk.rest_pose(),
+            animated_space: ModelSpace::new(sk),
+            chain_rot: vec![Quat::IDENTITY; longest],
+            chain_pos: vec![Vec3::ZERO; longest],
+            last_velocity: Vec3::ZERO,
+            started: false,
+        })
+    }
+}

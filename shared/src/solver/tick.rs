@@ -1,0 +1,392 @@
+//! One solver tick, in SPEC order:
+//! 1. blend weights from the velocity (3.1, 3.4),
+//! 2. cycle duration and the shared clock (3.2, 3.3),
+//! 3. the animated pose: every weighted clip sampled and blended,
+//! 4. per leg: its cycle time and phase, the next footprint predicted and
+//!    grounded while the foot is up (4.1, 4.2), the planted footprint kept,
+//!    the foot base's target on the footprint or along the step path (4.3),
+//! 5. hips lowered where a leg cannot reach (4.5),
+//! 6. leg IK with the foot turned to the ground, within the caps (4.4, 4.5).
+//!
+//! Deterministic: a pure function of (state, input, ground). Allocates
+//! nothing: every buffer lives in [`Character`].
+
+use super::{blend_pose::blend, locomotion::Locomotion, state::*};
+use crate::{
+    analysis::ClipKind,
+    blend::Motion as BlendMotionInput,
+    footstep::{ground_footprint, predict_footprint, GroundingParams, Motion},
+    ik::{
+        cap_displacement, cap_rotation, hip_lowering, solve_chain, solve_two_bone, Reach, TwoBone,
+    },
+    math::{cyclic, cyclic_forward},
+    step_path::{flight_point, sample_trajectory, FlightEnds},
+    terrain::Ground,
+};
+use glam::{Affine3A, Quat, Vec3};
+
+/// Most seconds one tick may advance: a hitch is not allowed to teleport
+/// the gait.
+const MAX_DT: f32 = 0.25;
+/// A leg may not straighten beyond this fraction of its length.
+const MAX_EXTENSION: f32 = 0.999;
+
+/// Key times of one leg blended over the weighted cycles (relative to
+/// stance), plus what the stages need from the analyses.
+struct LegBlend {
+    lift: f32,
+    liftoff: f32,
+    strike: f32,
+    land: f32,
+    stance_offset: Vec3,
+    foot: Vec3,
+    cycling: bool,
+}
+
+fn leg_blend(loco: &Locomotion, weights: &[f32], leg: usize) -> LegBlend {
+    let mut acc = [0.0f32; 4];
+    let (mut offset, mut foot, mut total, mut all) = (Vec3::ZERO, Vec3::ZERO, 0.0f32, 0.0f32);
+    for ((m, a), &w) in loco.motions.motions().iter().zip(&loco.played).zip(weights) {
+        let Some(l) = a.legs.get(leg) else { continue };
+        if w.is_nan() || w <= 0.0 {
+            continue;
+        }
+        offset += l.stance_position * w;
+        foot += l.foot_direction * w;
+        all += w;
+        if m.kind == ClipKind::Cycle {
+            for (s, v) in
+                acc.iter_mut()
+                    .zip([l.lift_time, l.liftoff_time, l.strike_time, l.land_time])
+            {
+                *s += v * w;
+            }
+            total += w;
+        }
+    }
+    let all = all.max(1e-6);
+    let k = if total > 0.0 { 1.0 / total } else { 0.0 };
+    LegBlend {
+        lift: acc[0] * k,
+        liftoff: acc[1] * k,
+        strike: if total > 0.0 { acc[2] * k } else { 1.0 },
+        land: if total > 0.0 { acc[3] * k } else { 1.0 },
+        stance_offset: offset / all,
+        foot: foot / all,
+        cycling: total > 1e-3,
+    }
+}
+
+/// The blended step shape of `leg` at cycle time `t`.
+fn trajectory(loco: &Locomotion, weights: &[f32], leg: usize, t: f32) -> Vec3 {
+    let (mut p, mut total) = (Vec3::ZERO, 0.0);
+    for ((m, a), &w) in loco.motions.motions().iter().zip(&loco.played).zip(weights) {
+        if m.kind != ClipKind::Cycle || w.is_nan() || w <= 0.0 {
+            continue;
+        }
+        if let Some(l) = a.legs.get(leg) {
+            p += sample_trajectory(&l.trajectory, t) * w;
+            total += w;
+        }
+    }
+    if total > 0.0 {
+        p / total
+    } else {
+        Vec3::ZERO
+    }
+}
+
+fn phase_of(t: f32, b: &LegBlend) -> LegPhase {
+    if !b.cycling || t < b.lift || t >= b.land {
+        LegPhase::Planted
+    } else if t < b.liftoff {
+        LegPhase::Lifting
+    } else if t < b.strike {
+        LegPhase::Flight
+    } else {
+        LegPhase::Landing
+    }
+}
+
+/// Runs one tick for `ch` (see the module docs for the order).
+pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn Ground) {
+    let dt = if input.dt.is_finite() {
+        input.dt.clamp(0.0, MAX_DT)
+    } else {
+        0.0
+    };
+    let orientation = if input.orientation.is_finite() && input.orientation.length_squared() > 1e-6
+    {
+        input.orientation.normalize()
+    } else {
+        Quat::IDENTITY
+    };
+    let position = if input.position.is_finite() {
+        input.position
+    } else {
+        ch.root_position
+    };
+    let velocity = if input.velocity.is_finite() {
+        input.velocity
+    } else {
+        Vec3::ZERO
+    };
+    let angular = if input.angular_speed.is_finite() {
+        input.angular_speed
+    } else {
+        0.0
+    };
+    let up = orientation * Vec3::Y;
+
+    // 1. Weights.
+    let local_v = orientation.inverse() * velocity;
+    if loco.motions.weights(local_v, &mut ch.target).is_ok() {
+        if ch.started {
+            ch.smoother.update(&ch.target, dt);
+        } else {
+            ch.smoother.reset(&ch.target);
+        }
+    }
+    ch.weights.copy_from_slice(ch.smoother.weights());
+
+    // 2. Clock.
+    let flat_v = velocity - up * velocity.dot(up);
+    let accel = if dt > 0.0 {
+        (flat_v - ch.last_velocity) / dt
+    } else {
+        Vec3::ZERO
+    };
+    ch.last_velocity = flat_v;
+    let native = loco.motions.native_cycle(&ch.weights);
+    let motion_in = BlendMotionInput::from_vectors(flat_v, up * angular, accel);
+    ch.cycle_duration = loco.rules.cycle_duration(native, motion_in);
+    ch.phase = cyclic(ch.phase + dt / ch.cycle_duration);
+    ch.idle_time += dt;
+
+    // 3. Animated pose.
+    blend(
+        loco,
+        &ch.weights,
+        ch.phase,
+        ch.idle_time,
+        &mut ch.scratch,
+        &mut ch.animated,
+    );
+    let sk = &loco.model.skeleton;
+    ch.animated_space.compute(sk, &ch.animated);
+    let root = Affine3A::from_rotation_translation(orientation, position);
+    let motion = Motion {
+        position,
+        orientation,
+        velocity,
+        angular_speed: angular,
+    };
+    let gp = GroundingParams::new(loco.params.max_step_height, loco.params.max_slope_deg);
+
+    // 4. Legs: footprints and foot-base targets (world space).
+    for l in 0..loco.rig.legs.len() {
+        let b = leg_blend(loco, &ch.weights, l);
+        let stance = loco.motions.leg_stance_time(&ch.weights, l).unwrap_or(0.0);
+        let t = cyclic(ch.phase - stance);
+        let start_base = root.transform_point3(animated_base(loco, ch, l, &loco.rig.legs[l]));
+        let view = &mut ch.legs[l];
+        let before = view.cycle;
+        let phase = phase_of(t, &b);
+        let predict = |dt_ahead: f32, from: Vec3| {
+            let p = predict_footprint(&motion, b.stance_offset, dt_ahead);
+            let foot = p.orientation * b.foot;
+            ground_footprint(ground, p.position, foot, up, from, &gp).0
+        };
+        if !ch.started {
+            // Start where the animation has the foot, on the ground.
+            let foot = orientation * b.foot;
+            view.footprint = ground_footprint(ground, start_base, foot, up, start_base, &gp).0;
+            view.next = view.footprint;
+            view.previous = view.footprint;
+        } else {
+            let crossed =
+                |x: f32| cyclic_forward(before, x) < cyclic_forward(before, t) && before != t;
+            if b.cycling && crossed(b.liftoff) {
+                view.previous = view.footprint;
+            }
+            if matches!(phase, LegPhase::Lifting | LegPhase::Flight) {
+                let ahead = (1.0 - t) * ch.cycle_duration;
+                view.next = predict(ahead, view.footprint.heel);
+            }
+            if b.cycling && crossed(b.strike) {
+                view.footprint = view.next;
+            }
+        }
+        view.cycle = t;
+        view.phase = phase;
+        view.base_target = match phase {
+            LegPhase::Flight => {
+                let s = ((t - b.liftoff) / (b.strike - b.liftoff).max(1e-4)).clamp(0.0, 1.0);
+                let ends = FlightEnds {
+                    from: view.previous.heel,
+                    from_normal: view.previous.normal,
+                    to: view.next.heel,
+                    to_normal: view.next.normal,
+                };
+                flight_point(&ends, up, trajectory(loco, &ch.weights, l, t), s)
+            }
+            _ => view.footprint.heel,
+        };
+    }
+
+    // 5–6. Targets for the ankles, hip lowering, IK.
+    let to_char = root.inverse();
+    let mut lowering = 0.0f32;
+    let mut reach = [Reach {
+        hip: Vec3::ZERO,
+        target: Vec3::ZERO,
+        length: 0.0,
+    }; 1];
+    for (l, leg) in loco.rig.legs.iter().enumerate() {
+        let ms = &ch.animated_space;
+        let ankle = ms.get(leg.ankle as usize).transform_point3(Vec3::ZERO);
+        let hip = ms.get(leg.hip as usize).transform_point3(Vec3::ZERO);
+        let target = to_char.transform_point3(ch.legs[l].base_target);
+        let wanted = target + (ankle - animated_base(loco, ch, l, leg));
+        let length: f32 = leg
+            .chain
+            .windows(2)
+            .map(|w| {
+                ms.get(w[0] as usize)
+                    .translation
+                    .distance(ms.get(w[1] as usize).translation)
+            })
+            .sum();
+        reach[0] = Reach {
+            hip,
+            target: wanted,
+            length: length * MAX_EXTENSION,
+        };
+        lowering = lowering.max(hip_lowering(&reach, Vec3::Y, loco.params.max_ik_adjustment));
+    }
+    // The whole body goes down; the feet stay on their world targets.
+    ch.root_position = position - up * lowering;
+    ch.root_orientation = orientation;
+    let root = Affine3A::from_rotation_translation(orientation, ch.root_position);
+    let to_char = root.inverse();
+    ch.pose.locals_mut().copy_from_slice(ch.animated.locals());
+    for (l, leg) in loco.rig.legs.iter().enumerate() {
+        solve_leg(loco, ch, l, leg, &to_char, up);
+    }
+    ch.model_space.compute(sk, &ch.pose);
+    ch.started = true;
+}
+
+/// The animated foot base (SPEC 2.6) in character space: the heel while
+/// the heel is down, the toe shifted back by the stance foot vector while
+/// the toe is, so it stays put through the roll as the analysis found.
+fn animated_base(loco: &Locomotion, ch: &Character, l: usize, leg: &crate::Leg) -> Vec3 {
+    let ms = &ch.animated_space;
+    let heel = ms.get(leg.ankle as usize).transform_point3(leg.heel_offset);
+    let toe = ms
+        .get(leg.toe as usize)
+        .transform_point3(leg.toe_tip_offset);
+    let foot = leg_blend(loco, &ch.weights, l).foot;
+    let k = crate::analysis::AnalysisOptions::default().balance_sharpness;
+    let b = crate::analysis::footbase::balance(heel, toe, leg.foot_length, k);
+    crate::analysis::footbase::base(heel, toe, foot, b)
+}
+
+fn rotation(m: &Affine3A) -> Quat {
+    let (_, r, _) = m.to_scale_rotation_translation();
+    r.normalize()
+}
+
+fn solve_leg(
+    loco: &Locomotion,
+    ch: &mut Character,
+    l: usize,
+    leg: &crate::Leg,
+    to_char: &Affine3A,
+    up_world: Vec3,
+) {
+    let sk = &loco.model.skeleton;
+    let ms = &ch.animated_space;
+    let view = ch.legs[l];
+    let ankle_m = ms.get(leg.ankle as usize);
+    let ankle = ankle_m.transform_point3(Vec3::ZERO);
+    let base = animated_base(loco, ch, l, leg);
+    // Foot turned to the ground: planted on the footprint's normal, in
+    // flight blending from the previous to the next one; capped.
+    let up_c = to_char.transform_vector3(up_world).normalize_or(Vec3::Y);
+    let normal_w = match view.phase {
+        LegPhase::Flight => view
+            .previous
+            .normal
+            .lerp(view.next.normal, 0.5)
+            .normalize_or(up_world),
+        _ => view.footprint.normal,
+    };
+    let normal = to_char.transform_vector3(normal_w).normalize_or(up_c);
+    let tilt = cap_rotation(
+        Quat::IDENTITY,
+        Quat::from_rotation_arc(up_c, normal),
+        loco.params.max_foot_rotation_deg.to_radians(),
+    );
+    let base_target = to_char.transform_point3(view.base_target);
+    let wanted = base_target + tilt * (ankle - base);
+    let target = cap_displacement(ankle, wanted, loco.params.max_ik_adjustment);
+
+    // Chain IK: deltas D_i (pre-multiplied onto each chain joint's global
+    // rotation, totals including the parents' turns).
+    let m = leg.chain.len();
+    for (i, &j) in leg.chain.iter().enumerate() {
+        ch.chain_pos[i] = ms.get(j as usize).transform_point3(Vec3::ZERO);
+    }
+    let tip_target = if leg.separate_foot() {
+        // The chain's tip carries the foot as animated: keep its offset.
+        let tip = ch.chain_pos[m - 1];
+        target + (tip - ankle)
+    } else {
+        target
+    };
+    let clamped = if m == 3 {
+        let s = solve_two_bone(
+            &TwoBone {
+                hip: ch.chain_pos[0],
+                knee: ch.chain_pos[1],
+                ankle: ch.chain_pos[2],
+            },
+            tip_target,
+            Vec3::Z,
+        );
+        ch.chain_rot[0] = s.hip;
+        ch.chain_rot[1] = s.knee * s.hip;
+        s.clamped
+    } else {
+        solve_chain(&ch.chain_pos[..m], tip_target, &mut ch.chain_rot[..m - 1]).clamped
+    };
+    ch.legs[l].reach_failed = clamped && (tip_target - ch.chain_pos[0]).length() > 1e-4;
+
+    // Write local rotations: local' = parent'⁻¹ · D · global.
+    let mut parent_new = Quat::IDENTITY;
+    for (i, &j) in leg.chain.iter().enumerate().take(m - 1) {
+        let g = rotation(ms.get(j as usize));
+        let new = (ch.chain_rot[i] * g).normalize();
+        let parent = if i == 0 {
+            sk.parent(j)
+                .map_or(Quat::IDENTITY, |p| rotation(ms.get(p as usize)))
+        } else {
+            parent_new
+        };
+        ch.pose[j as usize].rotation = (parent.inverse() * new).normalize();
+        parent_new = new;
+    }
+    // The foot: its animated orientation turned by the tilt.
+    let foot_new = (tilt * rotation(ankle_m)).normalize();
+    if leg.separate_foot() {
+        let p = sk
+            .parent(leg.ankle)
+            .map_or(Affine3A::IDENTITY, |p| *ms.get(p as usize));
+        let pr = rotation(&p);
+        ch.pose[leg.ankle as usize].rotation = (pr.inverse() * foot_new).normalize();
+        ch.pose[leg.ankle as usize].translation = p.inverse().transform_point3(target);
+    } else {
+        ch.pose[leg.ankle as usize].rotation = (parent_new.inverse() * foot_new).normalize();
+    }
+}

@@ -1,0 +1,149 @@
+//! The solver end to end on the built-in characters: planted feet stay
+//! put, stand on the ground, and the pose stays finite.
+
+use footfall::{
+    analysis::{self, AnalysisOptions},
+    demo,
+    params::Params,
+    solver::{tick, Character, Input, LegPhase, Locomotion},
+    terrain::{Ground, Plane, Ray},
+};
+use glam::{Quat, Vec3};
+use std::sync::Arc;
+
+fn setup(name: &str) -> (Locomotion, demo::Demo) {
+    let d = demo::build(name, &Default::default()).unwrap();
+    let rig = d.truth_rig().unwrap();
+    let analyses = analysis::analyse_all(&d.model, &rig, &AnalysisOptions::default()).unwrap();
+    let loco =
+        Locomotion::new(Arc::new(d.model.clone()), rig, analyses, &Params::default()).unwrap();
+    (loco, d)
+}
+
+/// World position of each leg's solved foot base (heel marker while the
+/// heel is down, as the footprint defines it).
+fn heel_world(loco: &Locomotion, ch: &Character, leg: usize) -> Vec3 {
+    let l = &loco.rig.legs[leg];
+    let local = ch
+        .model_space
+        .get(l.ankle as usize)
+        .transform_point3(l.heel_offset);
+    ch.root_position + ch.root_orientation * local
+}
+
+struct Stats {
+    skate: f32,
+    deepest: f32,
+    planted_samples: usize,
+}
+
+/// Walks straight along +Z at `speed` for `seconds` on `ground`, and
+/// measures how far each heel slides while its leg is planted (from the
+/// moment it plants) and how deep it goes below the ground.
+fn walk(name: &str, speed: f32, seconds: f32, ground: &dyn Ground) -> Stats {
+    let (loco, _) = setup(name);
+    let mut ch = Character::new(&loco).unwrap();
+    let dt = 1.0 / 60.0;
+    let mut planted_at: Vec<Option<Vec3>> = vec![None; loco.rig.legs.len()];
+    let mut stats = Stats {
+        skate: 0.0,
+        deepest: 0.0,
+        planted_samples: 0,
+    };
+    let steps = (seconds / dt) as usize;
+    for k in 0..steps {
+        // The game keeps its root on the ground.
+        let z = speed * k as f32 * dt;
+        let y = ground
+            .raycast(&Ray::new(Vec3::new(0.0, 100.0, z), Vec3::NEG_Y, 200.0))
+            .map_or(0.0, |h| h.point.y);
+        let input = Input {
+            position: Vec3::new(0.0, y, z),
+            orientation: Quat::IDENTITY,
+            velocity: Vec3::new(0.0, 0.0, speed),
+            angular_speed: 0.0,
+            dt,
+        };
+        tick(&loco, &mut ch, &input, ground);
+        assert!(
+            ch.model_space.matrices().iter().all(|m| m.is_finite()),
+            "tick {k}: non-finite pose"
+        );
+        // Skip the first second: the blend starts from the idle.
+        if k < 60 {
+            continue;
+        }
+        for (l, start) in planted_at.iter_mut().enumerate() {
+            let heel = heel_world(&loco, &ch, l);
+            if ch.legs[l].phase == LegPhase::Planted {
+                let start = *start.get_or_insert(heel);
+                let slide = Vec3::new(heel.x - start.x, 0.0, heel.z - start.z).length();
+                stats.skate = stats.skate.max(slide);
+                stats.planted_samples += 1;
+                if let Some(g) = ground.raycast(&Ray::new(heel + Vec3::Y * 2.0, Vec3::NEG_Y, 4.0)) {
+                    stats.deepest = stats.deepest.max(g.point.y - heel.y);
+                }
+            } else {
+                *start = None;
+            }
+        }
+    }
+    stats
+}
+
+#[test]
+fn biped_walk_on_flat_ground_keeps_planted_feet_still() {
+    let floor = Plane::horizontal(0.0).unwrap();
+    let s = walk("biped", 1.4, 6.0, &floor);
+    assert!(
+        s.planted_samples > 100,
+        "{} planted samples",
+        s.planted_samples
+    );
+    assert!(s.skate < 0.002, "planted heel slid {:.4} m", s.skate);
+    assert!(s.deepest < 0.005, "heel {:.4} m under the floor", s.deepest);
+}
+
+#[test]
+fn deterministic() {
+    let floor = Plane::horizontal(0.0).unwrap();
+    let (loco, _) = setup("quadruped");
+    let run = || {
+        let mut ch = Character::new(&loco).unwrap();
+        for k in 0..120 {
+            let input = Input {
+                position: Vec3::new(0.0, 0.0, k as f32 / 60.0),
+                orientation: Quat::from_rotation_y(0.01 * k as f32),
+                velocity: Vec3::new(0.0, 0.0, 1.0),
+                angular_speed: 0.6,
+                dt: 1.0 / 60.0,
+            };
+            tick(&loco, &mut ch, &input, &floor);
+        }
+        ch.pose.clone()
+    };
+    assert_eq!(run(), run());
+}
+
+#[test]
+fn biped_walk_and_run_up_a_slope_keep_planted_feet_on_it() {
+    let slope = footfall::terrain::shapes::slope(10.0, 6.0, 40.0).unwrap();
+    for speed in [1.4, 3.5] {
+        let s = walk("biped", speed, 6.0, &slope);
+        assert!(
+            s.planted_samples > 50,
+            "{speed}: {} planted samples",
+            s.planted_samples
+        );
+        assert!(
+            s.skate < 0.002,
+            "{speed}: planted heel slid {:.4} m",
+            s.skate
+        );
+        assert!(
+            s.deepest < 0.005,
+            "{speed}: heel {:.4} m under the slope",
+            s.deepest
+        );
+    }
+}
