@@ -147,3 +147,31 @@ fn biped_walk_and_run_up_a_slope_keep_planted_feet_on_it() {
         );
     }
 }
+
+#[test]
+fn quadruped_and_hexapod_keep_planted_feet_still() {
+    let floor = Plane::horizontal(0.0).unwrap();
+    for (name, speed) in [
+        ("quadruped", 1.0),
+        ("quadruped", 2.5),
+        ("hexapod", 0.3),
+        ("hexapod", 0.7),
+    ] {
+        let s = walk(name, speed, 6.0, &floor);
+        assert!(
+            s.planted_samples > 100,
+            "{name} {speed}: {} planted samples",
+            s.planted_samples
+        );
+        assert!(
+            s.skate < 0.002,
+            "{name} {speed}: planted foot slid {:.4} m",
+            s.skate
+        );
+        assert!(
+            s.deepest < 0.005,
+            "{name} {speed}: foot {:.4} m under the floor",
+            s.deepest
+        );
+    }
+}

@@ -23,6 +23,8 @@ const MAX_BEND_SCALE: f32 = 4.0;
 /// Bisection steps: 2^-30 of the scale range, far below float precision
 /// on the distance.
 const STEPS: usize = 30;
+/// Coarse scan of the bend scale for where the chain is shortest.
+const SCAN: usize = 32;
 
 /// Solves the chain `joints` (hip first, tip last; at least three points,
 /// i.e. two segments) for `target`. Writes into `rotations[i]` (one per
@@ -70,15 +72,27 @@ pub fn solve_chain(joints: &[Vec3], target: Vec3, rotations: &mut [Quat]) -> Cha
         end
     };
     let dist = |s: f32, r: &mut [Quat]| (reach(s, r) - hip).length();
-    // Straightest (s = 0) reaches farthest; the most bent, nearest.
-    let (far, near) = (dist(0.0, rotations), dist(MAX_BEND_SCALE, rotations));
+    // Straightest (s = 0) reaches farthest. Bending more shortens the
+    // reach until a zig-zag chain starts to fold over itself, so find
+    // where it is shortest on a coarse scan and search only up to there,
+    // where the reach is monotonic.
+    let mut fold = (dist(0.0, rotations), 0.0f32);
+    for k in 1..=SCAN {
+        let s = MAX_BEND_SCALE * k as f32 / SCAN as f32;
+        let d = dist(s, rotations);
+        if d < fold.0 {
+            fold = (d, s);
+        }
+    }
+    let (near, fold) = fold;
+    let far = dist(0.0, rotations);
     let clamped = wanted > far || wanted < near;
     let s = if wanted >= far {
         0.0
     } else if wanted <= near {
-        MAX_BEND_SCALE
+        fold
     } else {
-        let (mut lo, mut hi) = (0.0f32, MAX_BEND_SCALE);
+        let (mut lo, mut hi) = (0.0f32, fold);
         for _ in 0..STEPS {
             let mid = 0.5 * (lo + hi);
             if dist(mid, rotations) > wanted {
@@ -158,6 +172,29 @@ mod tests {
             for (a, b) in after.iter().zip(&before) {
                 assert!((a / b - k0).abs() < 1e-3, "bends {after:?} vs {before:?}");
             }
+        }
+    }
+
+    #[test]
+    fn zig_zag_chains_that_fold_over_still_reach() {
+        // An insect leg: coxa out, femur up and out, tibia steeply down.
+        // Bending it much more than animated folds it over itself, so its
+        // reach is not monotonic in the bend scale over the whole range.
+        let leg = [
+            Vec3::new(0.07, 0.12, 0.0),
+            Vec3::new(0.11, 0.12, 0.0),
+            Vec3::new(0.18, 0.16, 0.0),
+            Vec3::new(0.25, 0.01, 0.0),
+        ];
+        let mut r = [Quat::IDENTITY; 3];
+        for target in [
+            Vec3::new(0.22, 0.0, 0.05),
+            Vec3::new(0.2, 0.0, -0.06),
+            Vec3::new(0.16, 0.02, 0.0),
+        ] {
+            let s = solve_chain(&leg, target, &mut r);
+            assert!(!s.clamped, "{target}");
+            assert!((apply(&leg, &r)[3] - target).length() < 1e-4, "{target}");
         }
     }
 
