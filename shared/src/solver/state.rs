@@ -73,6 +73,8 @@ pub struct Character {
     pub(super) animated_space: ModelSpace,
     pub(super) chain_rot: Vec<Quat>,
     pub(super) chain_pos: Vec<Vec3>,
+    /// Per leg, this tick's blended heel → toe vector at stance.
+    pub(super) leg_foot: Vec<Vec3>,
     pub(super) last_velocity: Vec3,
     pub(super) started: bool,
 }
@@ -128,6 +130,7 @@ impl Character {
             animated_space: ModelSpace::new(sk),
             chain_rot: vec![Quat::IDENTITY; longest],
             chain_pos: vec![Vec3::ZERO; longest],
+            leg_foot: vec![Vec3::Z; loco.rig.legs.len()],
             last_velocity: Vec3::ZERO,
             started: false,
         })

@@ -188,7 +188,8 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
         let b = leg_blend(loco, &ch.weights, l);
         let stance = loco.motions.leg_stance_time(&ch.weights, l).unwrap_or(0.0);
         let t = cyclic(ch.phase - stance);
-        let start_base = root.transform_point3(animated_base(loco, ch, l, &loco.rig.legs[l]));
+        ch.leg_foot[l] = b.foot;
+        let leg = &loco.rig.legs[l];
         let view = &mut ch.legs[l];
         let before = view.cycle;
         let phase = phase_of(t, &b);
@@ -199,8 +200,9 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
         };
         if !ch.started {
             // Start where the animation has the foot, on the ground.
+            let start = root.transform_point3(animated_base(&ch.animated_space, leg, b.foot));
             let foot = orientation * b.foot;
-            view.footprint = ground_footprint(ground, start_base, foot, up, start_base, &gp).0;
+            view.footprint = ground_footprint(ground, start, foot, up, start, &gp).0;
             view.next = view.footprint;
             view.previous = view.footprint;
         } else {
@@ -247,7 +249,7 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
         let ankle = ms.get(leg.ankle as usize).transform_point3(Vec3::ZERO);
         let hip = ms.get(leg.hip as usize).transform_point3(Vec3::ZERO);
         let target = to_char.transform_point3(ch.legs[l].base_target);
-        let wanted = target + (ankle - animated_base(loco, ch, l, leg));
+        let wanted = target + (ankle - animated_base(ms, leg, ch.leg_foot[l]));
         let length: f32 = leg
             .chain
             .windows(2)
@@ -280,13 +282,12 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
 /// The animated foot base (SPEC 2.6) in character space: the heel while
 /// the heel is down, the toe shifted back by the stance foot vector while
 /// the toe is, so it stays put through the roll as the analysis found.
-fn animated_base(loco: &Locomotion, ch: &Character, l: usize, leg: &crate::Leg) -> Vec3 {
-    let ms = &ch.animated_space;
+/// `foot` is the blended heel → toe vector at stance (character space).
+fn animated_base(ms: &crate::ModelSpace, leg: &crate::Leg, foot: Vec3) -> Vec3 {
     let heel = ms.get(leg.ankle as usize).transform_point3(leg.heel_offset);
     let toe = ms
         .get(leg.toe as usize)
         .transform_point3(leg.toe_tip_offset);
-    let foot = leg_blend(loco, &ch.weights, l).foot;
     let k = crate::analysis::AnalysisOptions::default().balance_sharpness;
     let b = crate::analysis::footbase::balance(heel, toe, leg.foot_length, k);
     crate::analysis::footbase::base(heel, toe, foot, b)
@@ -310,7 +311,7 @@ fn solve_leg(
     let view = ch.legs[l];
     let ankle_m = ms.get(leg.ankle as usize);
     let ankle = ankle_m.transform_point3(Vec3::ZERO);
-    let base = animated_base(loco, ch, l, leg);
+    let base = animated_base(ms, leg, ch.leg_foot[l]);
     // Foot turned to the ground: planted on the footprint's normal, in
     // flight blending from the previous to the next one; capped.
     let up_c = to_char.transform_vector3(up_world).normalize_or(Vec3::Y);
