@@ -12,11 +12,14 @@ use glam::{Quat, Vec3};
 use std::sync::Arc;
 
 fn setup(name: &str) -> (Locomotion, demo::Demo) {
+    setup_with(name, &Params::default())
+}
+
+fn setup_with(name: &str, params: &Params) -> (Locomotion, demo::Demo) {
     let d = demo::build(name, &Default::default()).unwrap();
     let rig = d.truth_rig().unwrap();
     let analyses = analysis::analyse_all(&d.model, &rig, &AnalysisOptions::default()).unwrap();
-    let loco =
-        Locomotion::new(Arc::new(d.model.clone()), rig, analyses, &Params::default()).unwrap();
+    let loco = Locomotion::new(Arc::new(d.model.clone()), rig, analyses, params).unwrap();
     (loco, d)
 }
 
@@ -35,13 +38,19 @@ struct Stats {
     skate: f32,
     deepest: f32,
     planted_samples: usize,
+    /// Mean body up axis over the measured ticks.
+    body_up: Vec3,
 }
 
 /// Walks straight along +Z at `speed` for `seconds` on `ground`, and
 /// measures how far each heel slides while its leg is planted (from the
 /// moment it plants) and how deep it goes below the ground.
 fn walk(name: &str, speed: f32, seconds: f32, ground: &dyn Ground) -> Stats {
-    let (loco, _) = setup(name);
+    walk_with(name, &Params::default(), speed, seconds, ground)
+}
+
+fn walk_with(name: &str, params: &Params, speed: f32, seconds: f32, ground: &dyn Ground) -> Stats {
+    let (loco, _) = setup_with(name, params);
     let mut ch = Character::new(&loco).unwrap();
     let dt = 1.0 / 60.0;
     let mut planted_at: Vec<Option<Vec3>> = vec![None; loco.rig.legs.len()];
@@ -49,6 +58,7 @@ fn walk(name: &str, speed: f32, seconds: f32, ground: &dyn Ground) -> Stats {
         skate: 0.0,
         deepest: 0.0,
         planted_samples: 0,
+        body_up: Vec3::ZERO,
     };
     let steps = (seconds / dt) as usize;
     for k in 0..steps {
@@ -73,6 +83,7 @@ fn walk(name: &str, speed: f32, seconds: f32, ground: &dyn Ground) -> Stats {
         if k < 60 {
             continue;
         }
+        stats.body_up += ch.root_orientation * Vec3::Y;
         for (l, start) in planted_at.iter_mut().enumerate() {
             let heel = heel_world(&loco, &ch, l);
             if ch.legs[l].phase == LegPhase::Planted {
@@ -88,6 +99,7 @@ fn walk(name: &str, speed: f32, seconds: f32, ground: &dyn Ground) -> Stats {
             }
         }
     }
+    stats.body_up = stats.body_up.normalize_or_zero();
     stats
 }
 
@@ -174,4 +186,35 @@ fn quadruped_and_hexapod_keep_planted_feet_still() {
             s.deepest
         );
     }
+}
+
+#[test]
+fn a_quadruped_hugging_the_ground_pitches_with_the_slope() {
+    let slope = footfall::terrain::shapes::slope(15.0, 6.0, 40.0).unwrap();
+    let params = Params {
+        ground_hug_z: 1.0,
+        ..Params::default()
+    };
+    let s = walk_with("quadruped", &params, 1.0, 6.0, &slope);
+    let normal = Vec3::new(0.0, 15f32.to_radians().cos(), -15f32.to_radians().sin());
+    let off = s.body_up.angle_between(normal).to_degrees();
+    assert!(
+        off < 2.0,
+        "body up {} is {off:.2}° off the slope's normal",
+        s.body_up
+    );
+    assert!(
+        s.skate < 0.002 && s.deepest < 0.005,
+        "skate {:.4} deep {:.4}",
+        s.skate,
+        s.deepest
+    );
+    // Without hugging the body stays upright apart from the climb lean.
+    let upright = walk("quadruped", 1.0, 6.0, &slope);
+    let lean = upright.body_up.angle_between(Vec3::Y).to_degrees();
+    let expect = 0.5 * 15f32.to_radians().tan().atan().to_degrees();
+    assert!(
+        (lean - expect).abs() < 1.5,
+        "climb lean {lean:.2}°, expected about {expect:.2}°"
+    );
 }

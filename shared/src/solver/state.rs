@@ -75,6 +75,9 @@ pub struct Character {
     pub(super) chain_pos: Vec<Vec3>,
     /// Per leg, this tick's blended heel → toe vector at stance.
     pub(super) leg_foot: Vec<Vec3>,
+    /// Per leg, the footprint the body hugs and leans by.
+    pub(super) feet: Vec<Vec3>,
+    pub(super) lean: crate::body::Lean,
     pub(super) last_velocity: Vec3,
     pub(super) started: bool,
 }
@@ -131,6 +134,8 @@ impl Character {
             chain_rot: vec![Quat::IDENTITY; longest],
             chain_pos: vec![Vec3::ZERO; longest],
             leg_foot: vec![Vec3::Z; loco.rig.legs.len()],
+            feet: vec![Vec3::ZERO; loco.rig.legs.len()],
+            lean: crate::body::Lean::default(),
             last_velocity: Vec3::ZERO,
             started: false,
         })

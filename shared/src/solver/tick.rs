@@ -5,8 +5,9 @@
 //! 4. per leg: its cycle time and phase, the next footprint predicted and
 //!    grounded while the foot is up (4.1, 4.2), the planted footprint kept,
 //!    the foot base's target on the footprint or along the step path (4.3),
-//! 5. hips lowered where a leg cannot reach (4.5),
-//! 6. leg IK with the foot turned to the ground, within the caps (4.4, 4.5).
+//! 5. the body hugging the ground and leaning (4.7),
+//! 6. hips lowered where a leg cannot reach (4.5),
+//! 7. leg IK with the foot turned to the ground, within the caps (4.4, 4.5).
 //!
 //! Deterministic: a pure function of (state, input, ground). Allocates
 //! nothing: every buffer lives in [`Character`].
@@ -15,6 +16,7 @@ use super::{blend_pose::blend, locomotion::Locomotion, state::*};
 use crate::{
     analysis::ClipKind,
     blend::Motion as BlendMotionInput,
+    body::{ground_normal, hug_rotation, lean_rotation},
     footstep::{ground_footprint, predict_footprint, GroundingParams, Motion},
     ik::{
         cap_displacement, cap_rotation, hip_lowering, solve_chain, solve_two_bone, Reach, TwoBone,
@@ -236,7 +238,34 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
         };
     }
 
-    // 5–6. Targets for the ankles, hip lowering, IK.
+    // 5. Body: hug the ground under the feet, lean into acceleration and
+    // climbs (SPEC 4.7).
+    for (f, v) in ch.feet.iter_mut().zip(&ch.legs) {
+        *f = v.footprint.heel;
+    }
+    let normal = ground_normal(&ch.feet, up);
+    let p = &loco.params;
+    let hug = hug_rotation(orientation, normal, p.ground_hug_x, p.ground_hug_z);
+    let climb = climb_slope(&ch.feet, up, flat_v);
+    ch.lean.update(
+        accel,
+        climb,
+        p.accelerate_tilt_sensitivity,
+        p.climb_tilt_sensitivity,
+        dt,
+    );
+    let lean = lean_rotation(
+        orientation,
+        &ch.lean,
+        p.accelerate_tilt,
+        p.climb_tilt,
+        p.ground_hug_x,
+        p.ground_hug_z,
+    );
+    let body = (lean * hug * orientation).normalize();
+    let root = Affine3A::from_rotation_translation(body, position);
+
+    // 6–7. Targets for the ankles, hip lowering, IK.
     let to_char = root.inverse();
     let mut lowering = 0.0f32;
     let mut reach = [Reach {
@@ -268,8 +297,8 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
     }
     // The whole body goes down; the feet stay on their world targets.
     ch.root_position = position - up * lowering;
-    ch.root_orientation = orientation;
-    let root = Affine3A::from_rotation_translation(orientation, ch.root_position);
+    ch.root_orientation = body;
+    let root = Affine3A::from_rotation_translation(body, ch.root_position);
     let to_char = root.inverse();
     ch.pose.locals_mut().copy_from_slice(ch.animated.locals());
     for (l, leg) in loco.rig.legs.iter().enumerate() {
@@ -277,6 +306,32 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
     }
     ch.model_space.compute(sk, &ch.pose);
     ch.started = true;
+}
+
+/// The ground's rise per unit of travel along the direction of motion,
+/// fitted through the footprints (least squares of height against
+/// distance along travel); 0 when standing or when the feet do not spread
+/// along the travel direction.
+fn climb_slope(feet: &[Vec3], up: Vec3, velocity: Vec3) -> f32 {
+    let dir = velocity.normalize_or_zero();
+    if dir == Vec3::ZERO || feet.len() < 2 {
+        return 0.0;
+    }
+    let n = feet.len() as f32;
+    let (mx, my) = feet.iter().fold((0.0, 0.0), |(x, y), f| {
+        (x + f.dot(dir) / n, y + f.dot(up) / n)
+    });
+    let (mut sxy, mut sxx) = (0.0f32, 0.0f32);
+    for f in feet {
+        let (x, y) = (f.dot(dir) - mx, f.dot(up) - my);
+        sxy += x * y;
+        sxx += x * x;
+    }
+    if sxx < 1e-8 {
+        0.0
+    } else {
+        (sxy / sxx).clamp(-10.0, 10.0)
+    }
 }
 
 /// The animated foot base (SPEC 2.6) in character space: the heel while
