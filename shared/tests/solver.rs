@@ -218,3 +218,76 @@ fn a_quadruped_hugging_the_ground_pitches_with_the_slope() {
         "climb lean {lean:.2}°, expected about {expect:.2}°"
     );
 }
+
+/// Walk, stop, walk on: once stopped the feet stay on their footprints
+/// (no stepping on the spot, the planted foot never moves), and the legs
+/// step again when the character moves off.
+///
+/// The hexapod is not in this list yet: when it moves off, a leg whose
+/// turn to step comes late in its long stance drags ~1 cm before it lifts
+/// (recorded in the issue note).
+#[test]
+fn stop_and_go_parks_and_unparks_the_legs() {
+    let floor = Plane::horizontal(0.0).unwrap();
+    for name in ["biped", "quadruped"] {
+        let (loco, _) = setup(name);
+        let mut ch = Character::new(&loco).unwrap();
+        let dt = 1.0 / 60.0;
+        let speed = 1.0;
+        let mut z = 0.0f32;
+        let mut stopped_prints: Option<Vec<Vec3>> = None;
+        let (mut steps_after, mut max_slide) = (0, 0.0f32);
+        let mut planted_at: Vec<Option<Vec3>> = vec![None; loco.rig.legs.len()];
+        for k in 0..(10 * 60) {
+            let t = k as f32 * dt;
+            let v = if (3.0..7.0).contains(&t) { 0.0 } else { speed };
+            let input = Input {
+                position: Vec3::new(0.0, 0.0, z),
+                orientation: Quat::IDENTITY,
+                velocity: Vec3::new(0.0, 0.0, v),
+                angular_speed: 0.0,
+                dt,
+            };
+            tick(&loco, &mut ch, &input, &floor);
+            z += v * dt;
+            if (5.0..7.0).contains(&t) {
+                // Settled: nothing in the air, footprints fixed.
+                for l in &ch.legs {
+                    assert!(
+                        !matches!(l.phase, LegPhase::Flight),
+                        "{name} t={t:.2}: a leg in flight while stopped"
+                    );
+                }
+                let prints: Vec<Vec3> = ch.legs.iter().map(|l| l.footprint.heel).collect();
+                match &stopped_prints {
+                    None => stopped_prints = Some(prints),
+                    Some(p) => assert_eq!(
+                        p, &prints,
+                        "{name} t={t:.2}: footprints moved while stopped"
+                    ),
+                }
+            }
+            if t > 8.0 && ch.legs.iter().any(|l| l.phase == LegPhase::Flight) {
+                steps_after += 1;
+            }
+            for (l, start) in planted_at.iter_mut().enumerate() {
+                let heel = heel_world(&loco, &ch, l);
+                if ch.legs[l].phase == LegPhase::Planted && k > 60 {
+                    let s0 = *start.get_or_insert(heel);
+                    let d = Vec3::new(heel.x - s0.x, 0.0, heel.z - s0.z).length();
+                    max_slide = max_slide.max(d);
+                } else {
+                    *start = None;
+                }
+            }
+        }
+        assert!(
+            steps_after > 10,
+            "{name}: the legs did not step again after the stop"
+        );
+        assert!(
+            max_slide < 0.002,
+            "{name}: a planted foot slid {max_slide:.4} m"
+        );
+    }
+}

@@ -70,9 +70,15 @@ pub fn stance_sample(heel: &[Vec3], toe: &[Vec3], axis: &Axis, range: f32) -> us
 }
 
 /// SPEC 2.4: heel → toe at stance, on the ground, rescaled to the foot
-/// length (projection shortens it). Falls back to `fallback` for point
-/// feet, whose heel and toe coincide.
+/// length (projection shortens it). Zero for point feet, whose heel and
+/// toe coincide; along `fallback` for a foot standing on its tip, whose
+/// projection vanishes.
 pub fn foot_direction(heel: Vec3, toe: Vec3, foot_length: f32, fallback: Vec3) -> Vec3 {
+    // A point foot (an insect's tip, a hoof): heel and toe are one point,
+    // and the foot base is that point itself.
+    if (toe - heel).length() <= 1e-3 * foot_length.max(1e-3) {
+        return Vec3::ZERO;
+    }
     let d = flat(toe - heel);
     if d.length() > 1e-4 * foot_length.max(1e-3) && d.length() > 1e-6 {
         d.normalize() * foot_length

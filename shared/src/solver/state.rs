@@ -46,6 +46,9 @@ pub struct LegView {
     pub base_target: Vec3,
     /// The IK could not reach the target this tick.
     pub reach_failed: bool,
+    /// Parked (SPEC 4.6): standing still although its cycle runs, because
+    /// its next step would be too small.
+    pub parked: bool,
 }
 
 /// One character: owned by the world, mutated only by [`super::tick`].
@@ -78,6 +81,8 @@ pub struct Character {
     /// Per leg, the footprint the body hugs and leans by.
     pub(super) feet: Vec<Vec3>,
     pub(super) lean: crate::body::Lean,
+    /// Per leg: parked, but its needed step has grown (SPEC 4.6).
+    pub(super) wants_step: Vec<bool>,
     pub(super) last_velocity: Vec3,
     pub(super) started: bool,
 }
@@ -120,6 +125,7 @@ impl Character {
                     previous: empty,
                     base_target: Vec3::ZERO,
                     reach_failed: false,
+                    parked: false,
                 };
                 loco.rig.legs.len()
             ],
@@ -136,6 +142,7 @@ impl Character {
             leg_foot: vec![Vec3::Z; loco.rig.legs.len()],
             feet: vec![Vec3::ZERO; loco.rig.legs.len()],
             lean: crate::body::Lean::default(),
+            wants_step: vec![false; loco.rig.legs.len()],
             last_velocity: Vec3::ZERO,
             started: false,
         })

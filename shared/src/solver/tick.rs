@@ -30,6 +30,9 @@ use glam::{Affine3A, Quat, Vec3};
 /// Most seconds one tick may advance: a hitch is not allowed to teleport
 /// the gait.
 const MAX_DT: f32 = 0.25;
+/// A parked leg steps anyway when its footprint would turn more than this
+/// (radians): turning on the spot needs steps even when they are short.
+const PARK_MAX_TURN: f32 = 0.26;
 /// A leg may not straighten beyond this fraction of its length.
 const MAX_EXTENSION: f32 = 0.999;
 
@@ -162,7 +165,32 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
     let native = loco.motions.native_cycle(&ch.weights);
     let motion_in = BlendMotionInput::from_vectors(flat_v, up * angular, accel);
     ch.cycle_duration = loco.rules.cycle_duration(native, motion_in);
-    ch.phase = cyclic(ch.phase + dt / ch.cycle_duration);
+    // SPEC 4.6: with every leg parked the cycles stop advancing, until
+    // one of them needs a step again.
+    let halted = ch
+        .legs
+        .iter()
+        .zip(&ch.wants_step)
+        .all(|(v, w)| v.parked && !w);
+    let restarting = ch.legs.iter().all(|v| v.parked) && ch.wants_step.iter().any(|&w| w);
+    if restarting {
+        // Restart where the first leg that needs a step is about to lift:
+        // every foot stands still, so moving the clock shows nothing, and
+        // that leg does not wait most of a cycle while the body walks away.
+        let jump = (0..loco.rig.legs.len())
+            .filter(|&l| ch.wants_step[l])
+            .map(|l| {
+                let b = leg_blend(loco, &ch.weights, l);
+                let stance = loco.motions.leg_stance_time(&ch.weights, l).unwrap_or(0.0);
+                cyclic_forward(cyclic(ch.phase - stance), b.lift)
+            })
+            .fold(f32::MAX, f32::min);
+        if jump < 1.0 {
+            ch.phase = cyclic(ch.phase + jump + 1e-4);
+        }
+    } else if !halted {
+        ch.phase = cyclic(ch.phase + dt / ch.cycle_duration);
+    }
     ch.idle_time += dt;
 
     // 3. Animated pose.
@@ -194,7 +222,6 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
         let leg = &loco.rig.legs[l];
         let view = &mut ch.legs[l];
         let before = view.cycle;
-        let phase = phase_of(t, &b);
         let predict = |dt_ahead: f32, from: Vec3| {
             let p = predict_footprint(&motion, b.stance_offset, dt_ahead);
             let foot = p.orientation * b.foot;
@@ -210,17 +237,47 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
         } else {
             let crossed =
                 |x: f32| cyclic_forward(before, x) < cyclic_forward(before, t) && before != t;
+            // Park (SPEC 4.6): at the moment the foot would lift, stay put
+            // if the step it would take is too small to be worth it. A
+            // parked leg that needs a step again restarts the clock and
+            // lifts at its next lift time, so it never jumps mid-step.
+            let needs_step = |from: &crate::footstep::Footprint, t_now: f32| {
+                let next = predict((1.0 - t_now) * ch.cycle_duration, from.heel);
+                let moved = (next.heel - from.heel).length();
+                let turned = next.orientation.angle_between(from.orientation);
+                moved >= loco.params.min_step_distance || turned > PARK_MAX_TURN
+            };
+            if b.cycling && crossed(b.lift) {
+                view.parked = !needs_step(&view.footprint, t);
+                ch.wants_step[l] = false;
+            } else if view.parked {
+                ch.wants_step[l] = needs_step(&view.footprint, t);
+            }
+            if !b.cycling {
+                view.parked = false;
+                ch.wants_step[l] = false;
+            }
             if b.cycling && crossed(b.liftoff) {
                 view.previous = view.footprint;
             }
+            let phase = if view.parked {
+                LegPhase::Planted
+            } else {
+                phase_of(t, &b)
+            };
             if matches!(phase, LegPhase::Lifting | LegPhase::Flight) {
                 let ahead = (1.0 - t) * ch.cycle_duration;
                 view.next = predict(ahead, view.footprint.heel);
             }
-            if b.cycling && crossed(b.strike) {
+            if b.cycling && crossed(b.strike) && !view.parked {
                 view.footprint = view.next;
             }
         }
+        let phase = if view.parked {
+            LegPhase::Planted
+        } else {
+            phase_of(t, &b)
+        };
         view.cycle = t;
         view.phase = phase;
         view.base_target = match phase {
@@ -247,8 +304,11 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
     let p = &loco.params;
     let hug = hug_rotation(orientation, normal, p.ground_hug_x, p.ground_hug_z);
     let climb = climb_slope(&ch.feet, up, flat_v);
+    // A game may change velocity in one tick; lean no further than the
+    // largest acceleration the cycles are built to follow.
+    let lean_accel = accel.clamp_length_max(p.max_step_acceleration);
     ch.lean.update(
-        accel,
+        lean_accel,
         climb,
         p.accelerate_tilt_sensitivity,
         p.climb_tilt_sensitivity,
