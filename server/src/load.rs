@@ -2,7 +2,11 @@
 //! a built-in demo character by name.
 
 use anyhow::{bail, Context};
-use footfall::{demo, import, Model};
+use footfall::{
+    demo, import,
+    rig::{detect::detect, RigFile},
+    Model, Rig,
+};
 use std::path::Path;
 
 pub fn model(spec: &str, bvh_scale: f32) -> anyhow::Result<Model> {
@@ -53,4 +57,33 @@ pub fn model(spec: &str, bvh_scale: f32) -> anyhow::Result<Model> {
         other => bail!("unknown file type '.{other}': expected .glb, .gltf or .bvh"),
     };
     model.with_context(|| format!("importing {}", path.display()))
+}
+
+/// The legs of `model`: from a rig file when given, detected otherwise.
+pub fn rig(model: &Model, file: Option<&Path>) -> anyhow::Result<Rig> {
+    match file {
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("reading {}", path.display()))?;
+            RigFile::from_json(&text)
+                .and_then(|f| f.resolve(model))
+                .with_context(|| format!("rig file {}", path.display()))
+        }
+        None => {
+            detect(model).context("detecting the legs (pass --rig RIG.json to set them by hand)")
+        }
+    }
+}
+
+/// How a model named on the command line is called in output: a built-in
+/// by its name, a file by its stem.
+pub fn display_name(spec: &str) -> String {
+    let path = Path::new(spec);
+    if !path.exists() && demo::NAMES.contains(&spec) {
+        return spec.to_owned();
+    }
+    path.file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or(spec)
+        .to_owned()
 }

@@ -33,6 +33,8 @@ enum Command {
     },
     /// Analyse every walk/run cycle of a model: legs, key times, native speed (SPEC §2).
     Analyze(commands::analyze::Args),
+    /// Run the scripted scenarios and measure skating, penetration, fidelity and cost.
+    Eval(commands::eval::Args),
     /// Write a built-in demo character with its clips and meshes as GLB.
     ExportDemo {
         /// biped, quadruped or hexapod.
@@ -54,6 +56,7 @@ fn main() -> ExitCode {
             bvh_scale,
         } => commands::inspect::run(&model, json, bvh_scale),
         Command::Analyze(args) => commands::analyze::run(args),
+        Command::Eval(args) => commands::eval::run(args),
         Command::ExportDemo { name, out, fps } => commands::export_demo::run(&name, &out, fps),
     };
     match result {

@@ -25,6 +25,7 @@ pub mod body;
 pub mod clip;
 pub mod demo;
 mod error;
+pub mod eval;
 pub mod export;
 pub mod footstep;
 pub mod ik;

@@ -1,6 +1,6 @@
 //! The few helpers glam lacks: cyclic time and ground-plane projections.
 
-use glam::Vec3;
+use glam::{Quat, Vec3};
 
 /// Wraps a cycle time into `[0, 1)`.
 #[inline]
@@ -40,6 +40,20 @@ pub fn cyclic_mean(times: impl IntoIterator<Item = f32>) -> Option<f32> {
     Some(cyclic(s.atan2(c) / std::f32::consts::TAU))
 }
 
+/// The shortest rotation taking unit vector `from` to unit vector `to`,
+/// accurate for tiny angles too. (`glam::Quat::from_rotation_arc` returns
+/// the identity below about 1.4 milliradians, which leaves an IK target
+/// half a millimetre short on a leg of a metre.) Opposite vectors turn by
+/// π about any axis perpendicular to `from`.
+pub fn rotation_arc(from: Vec3, to: Vec3) -> Quat {
+    let dot = from.dot(to);
+    if dot < -1.0 + 1e-6 {
+        return Quat::from_axis_angle(from.any_orthonormal_vector(), std::f32::consts::PI);
+    }
+    let c = from.cross(to);
+    Quat::from_xyzw(c.x, c.y, c.z, 1.0 + dot).normalize()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -59,5 +73,22 @@ mod tests {
         assert!(!(1e-5..=1.0 - 1e-5).contains(&m), "{m}");
         assert!((cyclic_mean([0.2, 0.3]).unwrap() - 0.25).abs() < 1e-5);
         assert!(cyclic_mean([0.0, 0.5]).is_none());
+    }
+
+    #[test]
+    fn rotation_arc_is_exact_for_tiny_and_opposite_angles() {
+        let from = glam::Vec3::new(0.0, -1.0, 0.2).normalize();
+        for angle in [1e-5f32, 3e-4, 1e-3, 0.1, 2.0, 3.1] {
+            let axis = from.any_orthonormal_vector();
+            let to = glam::Quat::from_axis_angle(axis, angle) * from;
+            let q = rotation_arc(from, to);
+            assert!(
+                (q * from - to).length() < 1e-5,
+                "{angle}: {}",
+                (q * from - to).length()
+            );
+        }
+        let q = rotation_arc(from, -from);
+        assert!((q * from + from).length() < 1e-5);
     }
 }

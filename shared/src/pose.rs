@@ -96,6 +96,11 @@ impl ModelSpace {
         &self.matrices
     }
 
+    /// Copies `other`'s matrices in (same skeleton: no allocation).
+    pub fn copy_from(&mut self, other: &ModelSpace) {
+        self.matrices.clone_from(&other.matrices);
+    }
+
     pub fn get(&self, i: usize) -> &Affine3A {
         &self.matrices[i]
     }

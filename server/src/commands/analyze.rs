@@ -5,7 +5,7 @@ use crate::load;
 use anyhow::{bail, Context};
 use footfall::{
     analysis::{self, plot, report::Report, AnalysisOptions},
-    rig::{detect::detect, RigFile},
+    rig::RigFile,
 };
 use std::path::PathBuf;
 
@@ -35,17 +35,7 @@ pub struct Args {
 
 pub fn run(args: Args) -> anyhow::Result<()> {
     let model = load::model(&args.model, args.bvh_scale)?;
-    let rig = match &args.rig {
-        Some(path) => {
-            let text = std::fs::read_to_string(path)
-                .with_context(|| format!("reading {}", path.display()))?;
-            RigFile::from_json(&text)
-                .and_then(|f| f.resolve(&model))
-                .with_context(|| format!("rig file {}", path.display()))?
-        }
-        None => detect(&model)
-            .context("detecting the legs (pass --rig RIG.json to set them by hand)")?,
-    };
+    let rig = load::rig(&model, args.rig.as_deref())?;
     if let Some(out) = &args.write_rig {
         let file = RigFile::from_rig(&rig, &model.skeleton);
         std::fs::write(out, file.to_json_pretty())

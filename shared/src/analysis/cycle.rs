@@ -3,7 +3,7 @@
 
 use super::{ClipAnalysis, LegCycle};
 use crate::math::{cyclic, flat};
-use glam::{Quat, Vec3};
+use glam::Vec3;
 
 /// Sample index at relative cycle time `t` from `stance`.
 #[inline]
@@ -65,7 +65,7 @@ pub fn trajectory(
     distance: f32,
 ) -> Vec<Vec3> {
     let n = base.len();
-    let turn = Quat::from_rotation_arc(direction.normalize_or(Vec3::Z), Vec3::Z);
+    let turn = crate::math::rotation_arc(direction.normalize_or(Vec3::Z), Vec3::Z);
     let dist = distance.max(1e-6);
     (0..n)
         .map(|k| {

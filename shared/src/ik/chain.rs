@@ -59,7 +59,7 @@ pub fn solve_chain(joints: &[Vec3], target: Vec3, rotations: &mut [Quat]) -> Cha
             if i > 0 {
                 let prev = (joints[i] - joints[i - 1]).normalize_or_zero();
                 let cur = seg.normalize_or_zero();
-                let bend = Quat::from_rotation_arc(prev, cur);
+                let bend = crate::math::rotation_arc(prev, cur);
                 let (axis, angle) = bend.to_axis_angle();
                 // acc · B(s) · B⁻¹ keeps the frames consistent: segment i
                 // is turned by whatever turned its parent, then by the
@@ -105,7 +105,7 @@ pub fn solve_chain(joints: &[Vec3], target: Vec3, rotations: &mut [Quat]) -> Cha
     };
     let end = reach(s, rotations);
     // Swing the bent chain about the hip onto the target.
-    let swing = Quat::from_rotation_arc(
+    let swing = crate::math::rotation_arc(
         (end - hip).normalize_or(Vec3::NEG_Y),
         (target - hip) / wanted,
     );

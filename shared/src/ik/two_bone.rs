@@ -81,8 +81,15 @@ pub fn solve_two_bone(leg: &TwoBone, target: Vec3, pole: Vec3) -> TwoBoneSolutio
     }
     let axis = axis.normalize();
 
-    let angle = |u: Vec3, v: Vec3| u.normalize().dot(v.normalize()).clamp(-1.0, 1.0).acos();
-    let cos_clamp = |x: f32| x.clamp(-1.0, 1.0).acos();
+    // Angles in their well-conditioned forms: atan2 of cross and dot for
+    // the animated ones, and for the law of cosines θ = 2 atan2(√(1−c),
+    // √(1+c)) with 1 ± c factored into sums and differences of lengths,
+    // so a nearly straight leg (θ near π, where acos loses half its
+    // digits) still lands on the target to float precision.
+    let angle = |u: Vec3, v: Vec3| u.cross(v).length().atan2(u.dot(v));
+    let from_factors = |one_minus: f32, one_plus: f32| {
+        2.0 * one_minus.max(0.0).sqrt().atan2(one_plus.max(0.0).sqrt())
+    };
     // Current and wanted angle at the hip (between hip→ankle and
     // hip→knee) and at the knee (between knee→hip and knee→ankle).
     let hip_now = if ac.length_squared() > 1e-12 {
@@ -91,8 +98,14 @@ pub fn solve_two_bone(leg: &TwoBone, target: Vec3, pole: Vec3) -> TwoBoneSolutio
         0.0
     };
     let knee_now = angle(a - b, c - b);
-    let hip_want = cos_clamp((l1 * l1 + d * d - l2 * l2) / (2.0 * l1 * d));
-    let knee_want = cos_clamp((l1 * l1 + l2 * l2 - d * d) / (2.0 * l1 * l2));
+    let hip_want = from_factors(
+        (l2 - l1 + d) * (l2 + l1 - d) / (2.0 * l1 * d),
+        (l1 + d - l2) * (l1 + d + l2) / (2.0 * l1 * d),
+    );
+    let knee_want = from_factors(
+        (d - l1 + l2) * (d + l1 - l2) / (2.0 * l1 * l2),
+        (l1 + l2 - d) * (l1 + l2 + d) / (2.0 * l1 * l2),
+    );
 
     // With axis = ac × ab, turning hip→knee by +θ about it moves it away
     // from hip→ankle (the hip angle opens by θ), and turning knee→ankle by
@@ -103,7 +116,7 @@ pub fn solve_two_bone(leg: &TwoBone, target: Vec3, pole: Vec3) -> TwoBoneSolutio
     let b1 = a + r_hip * ab;
     let c1 = b1 + r_hip * (r_knee * (c - b));
     let dir_target = (target - a).normalize_or(ac.normalize_or(Vec3::NEG_Y));
-    let swing = Quat::from_rotation_arc((c1 - a).normalize_or(dir_target), dir_target);
+    let swing = crate::math::rotation_arc((c1 - a).normalize_or(dir_target), dir_target);
     let hip = swing * r_hip;
     let ankle = a + dir_target * d;
     TwoBoneSolution {

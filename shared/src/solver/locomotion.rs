@@ -3,7 +3,7 @@
 //! (forwards and backwards), the blend set, the scaled parameters.
 
 use crate::{
-    analysis::{cycle, ClipAnalysis, ClipKind},
+    analysis::{self, cycle, AnalysisOptions, ClipAnalysis, ClipKind},
     blend::{CycleRules, MotionSet},
     params::Params,
     Error, Model, Rig,
@@ -28,6 +28,13 @@ pub struct Locomotion {
 }
 
 impl Locomotion {
+    /// Analyses every clip of `model` with the default options and builds
+    /// the setup: the usual way from an imported model and its rig.
+    pub fn analyse(model: Arc<Model>, rig: Rig, params: &Params) -> Result<Self, Error> {
+        let analyses = analysis::analyse_all(&model, &rig, &AnalysisOptions::default())?;
+        Self::new(model, rig, analyses, params)
+    }
+
     /// Builds the setup from a model, its rig and the analyses of its
     /// clips (one per clip, as `analysis::analyse_all` returns them).
     pub fn new(

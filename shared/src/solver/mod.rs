@@ -10,4 +10,4 @@ mod tick;
 
 pub use locomotion::Locomotion;
 pub use state::{Character, Input, LegPhase, LegView};
-pub use tick::tick;
+pub use tick::{animate, tick};

@@ -88,6 +88,19 @@ pub struct Character {
 }
 
 impl Character {
+    /// This tick's blended clips before grounding and IK: the pose the
+    /// animator made, which `pose` departs from only where the terrain
+    /// demands it (eval's fidelity compares the two; a viewer can show
+    /// both).
+    pub fn animated(&self) -> &Pose {
+        &self.animated
+    }
+
+    /// Model space of [`Character::animated`] (character space).
+    pub fn animated_space(&self) -> &ModelSpace {
+        &self.animated_space
+    }
+
     /// A character of asset `loco`, standing (all weight on the grounded
     /// pose). Allocates its buffers here, once.
     pub fn new(loco: &Locomotion) -> Result<Self, Error> {

@@ -113,8 +113,22 @@ fn phase_of(t: f32, b: &LegBlend) -> LegPhase {
     }
 }
 
-/// Runs one tick for `ch` (see the module docs for the order).
-pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn Ground) {
+/// One tick's input made safe: non-finite values replaced (by the last
+/// position, identity, zero), `dt` clamped to `[0, MAX_DT]`.
+struct Frame {
+    dt: f32,
+    position: Vec3,
+    orientation: Quat,
+    velocity: Vec3,
+    angular: f32,
+    up: Vec3,
+    /// Velocity in the ground plane (up component removed).
+    flat_v: Vec3,
+    /// Change of `flat_v` per second since the last tick.
+    accel: Vec3,
+}
+
+fn frame(ch: &mut Character, input: &Input) -> Frame {
     let dt = if input.dt.is_finite() {
         input.dt.clamp(0.0, MAX_DT)
     } else {
@@ -142,29 +156,102 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
         0.0
     };
     let up = orientation * Vec3::Y;
-
-    // 1. Weights.
-    let local_v = orientation.inverse() * velocity;
-    if loco.motions.weights(local_v, &mut ch.target).is_ok() {
-        if ch.started {
-            ch.smoother.update(&ch.target, dt);
-        } else {
-            ch.smoother.reset(&ch.target);
-        }
-    }
-    ch.weights.copy_from_slice(ch.smoother.weights());
-
-    // 2. Clock.
     let flat_v = velocity - up * velocity.dot(up);
-    let accel = if dt > 0.0 {
+    let accel = if dt > 0.0 && ch.started {
         (flat_v - ch.last_velocity) / dt
     } else {
         Vec3::ZERO
     };
     ch.last_velocity = flat_v;
+    Frame {
+        dt,
+        position,
+        orientation,
+        velocity,
+        angular,
+        up,
+        flat_v,
+        accel,
+    }
+}
+
+/// Steps 1–2: blend weights from the velocity, then the cycle duration.
+fn weights_and_duration(loco: &Locomotion, ch: &mut Character, f: &Frame) {
+    let local_v = f.orientation.inverse() * f.velocity;
+    if loco.motions.weights(local_v, &mut ch.target).is_ok() {
+        if ch.started {
+            ch.smoother.update(&ch.target, f.dt);
+        } else {
+            ch.smoother.reset(&ch.target);
+        }
+    }
+    ch.weights.copy_from_slice(ch.smoother.weights());
     let native = loco.motions.native_cycle(&ch.weights);
-    let motion_in = BlendMotionInput::from_vectors(flat_v, up * angular, accel);
+    let motion_in = BlendMotionInput::from_vectors(f.flat_v, f.up * f.angular, f.accel);
     ch.cycle_duration = loco.rules.cycle_duration(native, motion_in);
+}
+
+/// Step 3: every weighted clip sampled and blended at the clock, into the
+/// animated pose and its model space.
+fn animated_pose(loco: &Locomotion, ch: &mut Character) {
+    blend(
+        loco,
+        &ch.weights,
+        ch.phase,
+        ch.idle_time,
+        &mut ch.scratch,
+        &mut ch.animated,
+    );
+    ch.animated_space
+        .compute(&loco.model.skeleton, &ch.animated);
+}
+
+/// Plays the clips only: blend weights, clock and the blended pose
+/// (steps 1–3), with the model placed at the input and no grounding, no
+/// IK and no parking. This is "the raw clips at the same speeds" that
+/// `footfall eval --baseline` compares against, and a cheap level of
+/// detail for characters too far away to see their feet. Leg phases come
+/// from the blended key times; footprints are left as they were.
+pub fn animate(loco: &Locomotion, ch: &mut Character, input: &Input) {
+    let f = frame(ch, input);
+    weights_and_duration(loco, ch, &f);
+    ch.phase = cyclic(ch.phase + f.dt / ch.cycle_duration);
+    ch.idle_time += f.dt;
+    animated_pose(loco, ch);
+    for l in 0..loco.rig.legs.len() {
+        let b = leg_blend(loco, &ch.weights, l);
+        let stance = loco.motions.leg_stance_time(&ch.weights, l).unwrap_or(0.0);
+        let t = cyclic(ch.phase - stance);
+        let view = &mut ch.legs[l];
+        view.cycle = t;
+        view.phase = phase_of(t, &b);
+        view.parked = false;
+        view.reach_failed = false;
+        ch.leg_foot[l] = b.foot;
+    }
+    ch.pose.locals_mut().copy_from_slice(ch.animated.locals());
+    ch.model_space.copy_from(&ch.animated_space);
+    ch.root_position = f.position;
+    ch.root_orientation = f.orientation;
+    ch.started = true;
+}
+
+/// Runs one tick for `ch` (see the module docs for the order).
+pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn Ground) {
+    let f = frame(ch, input);
+    let Frame {
+        dt,
+        position,
+        orientation,
+        velocity,
+        angular,
+        up,
+        flat_v,
+        accel,
+    } = f;
+
+    // 1–2. Weights, cycle duration and the clock.
+    weights_and_duration(loco, ch, &f);
     // SPEC 4.6: with every leg parked the cycles stop advancing, until
     // one of them needs a step again.
     let halted = ch
@@ -194,16 +281,8 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
     ch.idle_time += dt;
 
     // 3. Animated pose.
-    blend(
-        loco,
-        &ch.weights,
-        ch.phase,
-        ch.idle_time,
-        &mut ch.scratch,
-        &mut ch.animated,
-    );
+    animated_pose(loco, ch);
     let sk = &loco.model.skeleton;
-    ch.animated_space.compute(sk, &ch.animated);
     let root = Affine3A::from_rotation_translation(orientation, position);
     let motion = Motion {
         position,
@@ -241,8 +320,19 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
             // if the step it would take is too small to be worth it. A
             // parked leg that needs a step again restarts the clock and
             // lifts at its next lift time, so it never jumps mid-step.
+            // The decision looks at where the character will be, not
+            // only where its velocity points now: starting off, the
+            // speed is still growing and a step that looks too short now
+            // will be long by the time the foot lands.
             let needs_step = |from: &crate::footstep::Footprint, t_now: f32| {
-                let next = predict((1.0 - t_now) * ch.cycle_duration, from.heel);
+                let ahead = (1.0 - t_now) * ch.cycle_duration;
+                let coming = Motion {
+                    velocity: velocity + lean_accel_of(accel, loco) * (0.5 * ahead),
+                    ..motion
+                };
+                let p = predict_footprint(&coming, b.stance_offset, ahead);
+                let foot = p.orientation * b.foot;
+                let next = ground_footprint(ground, p.position, foot, up, from.heel, &gp).0;
                 let moved = (next.heel - from.heel).length();
                 let turned = next.orientation.angle_between(from.orientation);
                 moved >= loco.params.min_step_distance || turned > PARK_MAX_TURN
@@ -306,7 +396,7 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
     let climb = climb_slope(&ch.feet, up, flat_v);
     // A game may change velocity in one tick; lean no further than the
     // largest acceleration the cycles are built to follow.
-    let lean_accel = accel.clamp_length_max(p.max_step_acceleration);
+    let lean_accel = lean_accel_of(accel, loco);
     ch.lean.update(
         lean_accel,
         climb,
@@ -353,7 +443,11 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
             target: wanted,
             length: length * MAX_EXTENSION,
         };
-        lowering = lowering.max(hip_lowering(&reach, Vec3::Y, loco.params.max_ik_adjustment));
+        // Only a leg bearing weight pulls the body down (SPEC 4.5): a foot
+        // that is lifting or in the air lets go of the ground instead.
+        if matches!(ch.legs[l].phase, LegPhase::Planted | LegPhase::Landing) {
+            lowering = lowering.max(hip_lowering(&reach, Vec3::Y, loco.params.max_ik_adjustment));
+        }
     }
     // The whole body goes down; the feet stay on their world targets.
     ch.root_position = position - up * lowering;
@@ -366,6 +460,12 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
     }
     ch.model_space.compute(sk, &ch.pose);
     ch.started = true;
+}
+
+/// The acceleration the cycles can follow: a game may change velocity in
+/// one tick, but no step is planned or leaned for beyond this.
+fn lean_accel_of(accel: Vec3, loco: &Locomotion) -> Vec3 {
+    accel.clamp_length_max(loco.params.max_step_acceleration)
 }
 
 /// The ground's rise per unit of travel along the direction of motion,
@@ -441,7 +541,7 @@ fn solve_leg(
     let normal = to_char.transform_vector3(normal_w).normalize_or(up_c);
     let tilt = cap_rotation(
         Quat::IDENTITY,
-        Quat::from_rotation_arc(up_c, normal),
+        crate::math::rotation_arc(up_c, normal),
         loco.params.max_foot_rotation_deg.to_radians(),
     );
     let base_target = to_char.transform_point3(view.base_target);
@@ -477,7 +577,10 @@ fn solve_leg(
     } else {
         solve_chain(&ch.chain_pos[..m], tip_target, &mut ch.chain_rot[..m - 1]).clamped
     };
-    ch.legs[l].reach_failed = clamped && (tip_target - ch.chain_pos[0]).length() > 1e-4;
+    // Out of reach, or held back by the displacement cap: either way the
+    // foot is not where the ground wants it.
+    let capped = (target - wanted).length() > 1e-4 * (1.0 + wanted.length());
+    ch.legs[l].reach_failed = capped || (clamped && (tip_target - ch.chain_pos[0]).length() > 1e-4);
 
     // Write local rotations: local' = parent'⁻¹ · D · global.
     let mut parent_new = Quat::IDENTITY;

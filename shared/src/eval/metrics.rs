@@ -1,0 +1,277 @@
+//! The measurements of `footfall eval`, taken from the posed model after
+//! each tick, never from what the solver says it did.
+//!
+//! Lengths are reported in millimetres *at a 0.9 m leg*
+//! ([`crate::params::REFERENCE_LEG_LENGTH`]): a model's lengths are scaled
+//! by `0.9 / leg length` first, so a fox authored 40 units tall and a
+//! human in metres are held to the same bar, relative to their size.
+
+use crate::{
+    analysis::footbase,
+    params::REFERENCE_LEG_LENGTH,
+    solver::{Character, LegPhase, Locomotion},
+    terrain::{Ground, Ray},
+};
+use glam::{Quat, Vec3};
+
+use super::driver::UpField;
+
+/// One row of results.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct Metrics {
+    /// Mean horizontal path length of the foot base over each planted
+    /// phase.
+    pub skate_mm: f32,
+    /// Deepest heel or toe tip below the surface, at any time.
+    pub penetration_mm: f32,
+    /// Mean height of a planted foot base above the surface.
+    pub float_mm: f32,
+    /// RMS angle between every joint's solved and raw local rotation (the
+    /// body's orientation counted as one more joint); only on flat ground
+    /// at native speed.
+    pub fidelity_deg: Option<f32>,
+    /// Largest per-tick rotation change of any joint beyond the raw
+    /// clips' own largest for that joint.
+    pub pop_deg: f32,
+    /// Ticks in which some leg could not reach its target, percent.
+    pub reach_fail_pct: f32,
+    /// Mean microseconds per character tick (0 when not timed).
+    pub solve_us: f32,
+    /// Planted phases measured, and ticks.
+    pub planted_phases: usize,
+    pub ticks: usize,
+    /// Where the deepest penetration happened, to find what caused it.
+    #[serde(skip)]
+    pub deepest_at: Option<Where>,
+    /// Where the longest planted slide happened.
+    #[serde(skip)]
+    pub skate_at: Option<Where>,
+}
+
+/// A tick (counted over all runs), a leg, and which point of the foot.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Where {
+    pub tick: usize,
+    pub leg: usize,
+    pub toe: bool,
+    pub phase: LegPhase,
+    pub cycle: f32,
+    pub amount_mm: f32,
+}
+
+/// Accumulates [`Metrics`] over the ticks of one or more runs.
+#[derive(Clone, Debug)]
+pub struct Meter {
+    mm: f32,
+    fidelity: bool,
+    legs: Vec<LegTrack>,
+    skate_sum: f64,
+    phases: usize,
+    deepest: f32,
+    float_sum: f64,
+    float_n: usize,
+    fid_sum: f64,
+    fid_n: usize,
+    /// Per joint (+ the body): previous solved and raw rotations, largest
+    /// change of each.
+    prev: Vec<(Quat, Quat)>,
+    max_solved: Vec<f32>,
+    max_raw: Vec<f32>,
+    has_prev: bool,
+    fail_ticks: usize,
+    ticks: usize,
+    seconds: f64,
+    deepest_at: Option<Where>,
+    skate_max: f32,
+    skate_at: Option<Where>,
+}
+
+#[derive(Clone, Copy, Debug, Default)]
+struct LegTrack {
+    /// While planted: last base position and the path length so far.
+    planted: Option<(Vec3, f32)>,
+}
+
+impl Meter {
+    /// A meter for characters of `loco`; `fidelity` when the scenario is
+    /// one where the raw clip is the right answer.
+    pub fn new(loco: &Locomotion, fidelity: bool) -> Self {
+        let n = loco.model.skeleton.len() + 1;
+        Self {
+            mm: 1000.0 * REFERENCE_LEG_LENGTH / loco.leg_length.max(1e-6),
+            fidelity,
+            legs: vec![LegTrack::default(); loco.rig.legs.len()],
+            skate_sum: 0.0,
+            phases: 0,
+            deepest: 0.0,
+            float_sum: 0.0,
+            float_n: 0,
+            fid_sum: 0.0,
+            fid_n: 0,
+            prev: vec![(Quat::IDENTITY, Quat::IDENTITY); n],
+            max_solved: vec![0.0; n],
+            max_raw: vec![0.0; n],
+            has_prev: false,
+            fail_ticks: 0,
+            ticks: 0,
+            seconds: 0.0,
+            deepest_at: None,
+            skate_max: 0.0,
+            skate_at: None,
+        }
+    }
+
+    /// Starts a new run: the next tick has no previous one.
+    pub fn restart(&mut self) {
+        self.close_phases();
+        self.has_prev = false;
+    }
+
+    fn close_phases(&mut self) {
+        for t in &mut self.legs {
+            if let Some((_, travel)) = t.planted.take() {
+                self.skate_sum += travel as f64;
+                self.phases += 1;
+            }
+        }
+    }
+
+    /// Measures `ch` after a tick that took `seconds`. `raw_orientation`
+    /// is the orientation the game asked for (the body's departure from
+    /// it counts against fidelity).
+    pub fn record(
+        &mut self,
+        loco: &Locomotion,
+        ch: &Character,
+        raw_orientation: Quat,
+        ground: &dyn Ground,
+        up_field: UpField,
+        seconds: f64,
+    ) {
+        self.ticks += 1;
+        self.seconds += seconds;
+        let l = loco.leg_length;
+        let surface = |p: Vec3, up: Vec3| -> Option<f32> {
+            let ray = Ray::new(p + up * 2.0 * l, -up, 4.0 * l);
+            ground.raycast(&ray).map(|h| (p - h.point).dot(up))
+        };
+        let world = |v: Vec3| ch.root_position + ch.root_orientation * v;
+        let mut failed = false;
+        for (i, leg) in loco.rig.legs.iter().enumerate() {
+            let view = &ch.legs[i];
+            failed |= view.reach_failed;
+            let ms = &ch.model_space;
+            let heel = world(ms.get(leg.ankle as usize).transform_point3(leg.heel_offset));
+            let toe = world(
+                ms.get(leg.toe as usize)
+                    .transform_point3(leg.toe_tip_offset),
+            );
+            let up = up_field.at(heel);
+            for (k, p) in [heel, toe].into_iter().enumerate() {
+                if let Some(h) = surface(p, up) {
+                    if -h > self.deepest {
+                        self.deepest = -h;
+                        self.deepest_at = Some(Where {
+                            tick: self.ticks,
+                            leg: i,
+                            toe: k == 1,
+                            phase: view.phase,
+                            cycle: view.cycle,
+                            amount_mm: -h * self.mm,
+                        });
+                    }
+                }
+            }
+            let track = &mut self.legs[i];
+            if view.phase == LegPhase::Planted {
+                // The foot base (SPEC 2.6) with the stance foot vector of
+                // the footprint it stands on.
+                let foot = view.footprint.toe - view.footprint.heel;
+                let k = crate::analysis::AnalysisOptions::default().balance_sharpness;
+                let b = (k * (heel - toe).dot(up) / leg.foot_length.max(1e-6)).atan()
+                    / std::f32::consts::PI
+                    + 0.5;
+                let base = footbase::base(heel, toe, foot, b);
+                if let Some(h) = surface(base, up) {
+                    self.float_sum += h.max(0.0) as f64;
+                    self.float_n += 1;
+                }
+                let travel = match track.planted {
+                    Some((last, sum)) => {
+                        let d = base - last;
+                        sum + (d - up * d.dot(up)).length()
+                    }
+                    None => 0.0,
+                };
+                track.planted = Some((base, travel));
+                if travel > self.skate_max {
+                    self.skate_max = travel;
+                    self.skate_at = Some(Where {
+                        tick: self.ticks,
+                        leg: i,
+                        toe: b > 0.5,
+                        phase: view.phase,
+                        cycle: view.cycle,
+                        amount_mm: travel * self.mm,
+                    });
+                }
+            } else if let Some((_, travel)) = track.planted.take() {
+                self.skate_sum += travel as f64;
+                self.phases += 1;
+            }
+        }
+        if failed {
+            self.fail_ticks += 1;
+        }
+
+        // Rotations: every joint's local rotation, and the body.
+        let solved = ch.pose.locals();
+        let raw = ch.animated().locals();
+        let n = solved.len();
+        for j in 0..=n {
+            let (s, r) = if j < n {
+                (solved[j].rotation, raw[j].rotation)
+            } else {
+                (ch.root_orientation, raw_orientation)
+            };
+            if self.fidelity {
+                let a = s.angle_between(r);
+                self.fid_sum += (a * a) as f64;
+                self.fid_n += 1;
+            }
+            if self.has_prev {
+                let (ps, pr) = self.prev[j];
+                self.max_solved[j] = self.max_solved[j].max(s.angle_between(ps));
+                self.max_raw[j] = self.max_raw[j].max(r.angle_between(pr));
+            }
+            self.prev[j] = (s, r);
+        }
+        self.has_prev = true;
+    }
+
+    /// The results so far.
+    pub fn finish(&mut self) -> Metrics {
+        self.close_phases();
+        let pop = self
+            .max_solved
+            .iter()
+            .zip(&self.max_raw)
+            .map(|(s, r)| (s - r).max(0.0))
+            .fold(0.0f32, f32::max);
+        Metrics {
+            skate_mm: (self.skate_sum / self.phases.max(1) as f64) as f32 * self.mm,
+            penetration_mm: self.deepest.max(0.0) * self.mm,
+            float_mm: (self.float_sum / self.float_n.max(1) as f64) as f32 * self.mm,
+            fidelity_deg: self
+                .fidelity
+                .then(|| ((self.fid_sum / self.fid_n.max(1) as f64).sqrt() as f32).to_degrees()),
+            pop_deg: pop.to_degrees(),
+            reach_fail_pct: 100.0 * self.fail_ticks as f32 / self.ticks.max(1) as f32,
+            solve_us: (self.seconds * 1e6 / self.ticks.max(1) as f64) as f32,
+            planted_phases: self.phases,
+            ticks: self.ticks,
+            deepest_at: self.deepest_at,
+            skate_at: self.skate_at,
+        }
+    }
+}
