@@ -36,6 +36,9 @@ pub struct LegView {
     pub phase: LegPhase,
     /// Leg cycle time from stance, `[0, 1)`.
     pub cycle: f32,
+    /// Progress through the flight, 0 at liftoff to 1 at strike (0 when
+    /// not in flight).
+    pub progress: f32,
     /// The footprint the foot stands on (or last stood on), world space.
     pub footprint: Footprint,
     /// Where the foot is going (the predicted next footprint in flight).
@@ -84,6 +87,8 @@ pub struct Character {
     /// Per leg: parked, but its needed step has grown (SPEC 4.6).
     pub(super) wants_step: Vec<bool>,
     pub(super) last_velocity: Vec3,
+    /// Hip lowering of the last tick (SPEC 4.5), along -up.
+    pub(super) lowering: f32,
     pub(super) started: bool,
 }
 
@@ -133,6 +138,7 @@ impl Character {
                 LegView {
                     phase: LegPhase::Planted,
                     cycle: 0.0,
+                    progress: 0.0,
                     footprint: empty,
                     next: empty,
                     previous: empty,
@@ -157,6 +163,7 @@ impl Character {
             lean: crate::body::Lean::default(),
             wants_step: vec![false; loco.rig.legs.len()],
             last_velocity: Vec3::ZERO,
+            lowering: 0.0,
             started: false,
         })
     }

@@ -33,6 +33,8 @@ const MAX_DT: f32 = 0.25;
 /// A parked leg steps anyway when its footprint would turn more than this
 /// (radians): turning on the spot needs steps even when they are short.
 const PARK_MAX_TURN: f32 = 0.26;
+/// Time constant (s) with which lowered hips come back up.
+const LOWERING_RELAX: f32 = 0.15;
 /// A leg may not straighten beyond this fraction of its length.
 const MAX_EXTENSION: f32 = 0.999;
 
@@ -370,9 +372,11 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
         };
         view.cycle = t;
         view.phase = phase;
+        view.progress = 0.0;
         view.base_target = match phase {
             LegPhase::Flight => {
                 let s = ((t - b.liftoff) / (b.strike - b.liftoff).max(1e-4)).clamp(0.0, 1.0);
+                view.progress = s;
                 let ends = FlightEnds {
                     from: view.previous.heel,
                     from_normal: view.previous.normal,
@@ -443,12 +447,17 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
             target: wanted,
             length: length * MAX_EXTENSION,
         };
-        // Only a leg bearing weight pulls the body down (SPEC 4.5): a foot
-        // that is lifting or in the air lets go of the ground instead.
-        if matches!(ch.legs[l].phase, LegPhase::Planted | LegPhase::Landing) {
+        // A leg on the ground pulls the body down (SPEC 4.5); a foot in
+        // the air has nothing to reach for yet.
+        if ch.legs[l].phase != LegPhase::Flight {
             lowering = lowering.max(hip_lowering(&reach, Vec3::Y, loco.params.max_ik_adjustment));
         }
     }
+    // The whole body goes down at once when a leg needs it, and comes
+    // back up smoothly (never a pop upwards when a foot lets go).
+    let relax = if dt > 0.0 { (-dt / LOWERING_RELAX).exp() } else { 1.0 };
+    let lowering = lowering.max(ch.lowering * relax);
+    ch.lowering = lowering;
     // The whole body goes down; the feet stay on their world targets.
     ch.root_position = position - up * lowering;
     ch.root_orientation = body;
@@ -456,7 +465,7 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
     let to_char = root.inverse();
     ch.pose.locals_mut().copy_from_slice(ch.animated.locals());
     for (l, leg) in loco.rig.legs.iter().enumerate() {
-        solve_leg(loco, ch, l, leg, &to_char, up);
+        solve_leg(loco, ch, l, leg, &to_char, up, orientation, body);
     }
     ch.model_space.compute(sk, &ch.pose);
     ch.started = true;
@@ -520,6 +529,8 @@ fn solve_leg(
     leg: &crate::Leg,
     to_char: &Affine3A,
     up_world: Vec3,
+    orientation: Quat,
+    body: Quat,
 ) {
     let sk = &loco.model.skeleton;
     let ms = &ch.animated_space;
@@ -527,23 +538,38 @@ fn solve_leg(
     let ankle_m = ms.get(leg.ankle as usize);
     let ankle = ankle_m.transform_point3(Vec3::ZERO);
     let base = animated_base(ms, leg, ch.leg_foot[l]);
-    // Foot turned to the ground: planted on the footprint's normal, in
-    // flight blending from the previous to the next one; capped.
-    let up_c = to_char.transform_vector3(up_world).normalize_or(Vec3::Y);
-    let normal_w = match view.phase {
-        LegPhase::Flight => view
-            .previous
-            .normal
-            .lerp(view.next.normal, 0.5)
-            .normalize_or(up_world),
-        _ => view.footprint.normal,
+    // The foot turned to the ground (world space): tilted from up to the
+    // ground normal (capped), and turned about it to the footprint's
+    // heading, so a planted foot does not swivel while the body turns.
+    // In flight both blend from the footprint left to the one ahead. The
+    // animated foot is flat in the frame the game gave (`orientation`),
+    // not in the leaned body, so the turn is applied in that frame.
+    let max_tilt = loco.params.max_foot_rotation_deg.to_radians();
+    let heading = orientation * ch.leg_foot[l];
+    let turn_to = |fp: &crate::footstep::Footprint| {
+        let n = fp.normal.normalize_or(up_world);
+        let r_n = cap_rotation(
+            Quat::IDENTITY,
+            crate::math::rotation_arc(up_world, n),
+            max_tilt,
+        );
+        let n = r_n * up_world;
+        let flat = |v: Vec3| (v - n * v.dot(n)).normalize_or_zero();
+        let (from, to) = (flat(r_n * heading), flat(fp.toe - fp.heel));
+        let yaw = if from == Vec3::ZERO || to == Vec3::ZERO {
+            Quat::IDENTITY
+        } else {
+            crate::math::rotation_arc(from, to)
+        };
+        yaw * r_n
     };
-    let normal = to_char.transform_vector3(normal_w).normalize_or(up_c);
-    let tilt = cap_rotation(
-        Quat::IDENTITY,
-        crate::math::rotation_arc(up_c, normal),
-        loco.params.max_foot_rotation_deg.to_radians(),
-    );
+    let world_turn = match view.phase {
+        LegPhase::Flight => turn_to(&view.previous)
+            .slerp(turn_to(&view.next), view.progress)
+            .normalize(),
+        _ => turn_to(&view.footprint),
+    };
+    let tilt = (body.inverse() * world_turn * orientation).normalize();
     let base_target = to_char.transform_point3(view.base_target);
     let wanted = base_target + tilt * (ankle - base);
     let target = cap_displacement(ankle, wanted, loco.params.max_ik_adjustment);
