@@ -81,6 +81,9 @@ pub struct Character {
     pub(super) chain_pos: Vec<Vec3>,
     /// Per leg, this tick's blended heel → toe vector at stance.
     pub(super) leg_foot: Vec<Vec3>,
+    /// Per leg, this tick's foot turn to the ground and ankle goal (world).
+    pub(super) foot_turn: Vec<Quat>,
+    pub(super) ankle_goal: Vec<Vec3>,
     /// Per leg, the footprint the body hugs and leans by.
     pub(super) feet: Vec<Vec3>,
     pub(super) lean: crate::body::Lean,
@@ -160,6 +163,8 @@ impl Character {
             chain_pos: vec![Vec3::ZERO; longest],
             leg_foot: vec![Vec3::Z; loco.rig.legs.len()],
             feet: vec![Vec3::ZERO; loco.rig.legs.len()],
+            foot_turn: vec![Quat::IDENTITY; loco.rig.legs.len()],
+            ankle_goal: vec![Vec3::ZERO; loco.rig.legs.len()],
             lean: crate::body::Lean::default(),
             wants_step: vec![false; loco.rig.legs.len()],
             last_velocity: Vec3::ZERO,

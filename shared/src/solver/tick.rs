@@ -420,7 +420,6 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
     let root = Affine3A::from_rotation_translation(body, position);
 
     // 6–7. Targets for the ankles, hip lowering, IK.
-    let to_char = root.inverse();
     let mut lowering = 0.0f32;
     let mut reach = [Reach {
         hip: Vec3::ZERO,
@@ -430,9 +429,14 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
     for (l, leg) in loco.rig.legs.iter().enumerate() {
         let ms = &ch.animated_space;
         let ankle = ms.get(leg.ankle as usize).transform_point3(Vec3::ZERO);
-        let hip = ms.get(leg.hip as usize).transform_point3(Vec3::ZERO);
-        let target = to_char.transform_point3(ch.legs[l].base_target);
-        let wanted = target + (ankle - animated_base(ms, leg, ch.leg_foot[l]));
+        let hip = root.transform_point3(ms.get(leg.hip as usize).transform_point3(Vec3::ZERO));
+        // Where the ankle must go (world): the foot base on its target,
+        // the foot turned to the ground about it.
+        let turn = foot_turn(loco, &ch.legs[l], orientation * ch.leg_foot[l], up);
+        let base = animated_base(ms, leg, ch.leg_foot[l]);
+        let goal = ch.legs[l].base_target + turn * (orientation * (ankle - base));
+        ch.foot_turn[l] = turn;
+        ch.ankle_goal[l] = goal;
         let length: f32 = leg
             .chain
             .windows(2)
@@ -444,18 +448,19 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
             .sum();
         reach[0] = Reach {
             hip,
-            target: wanted,
+            target: goal,
             length: length * MAX_EXTENSION,
         };
-        // A leg on the ground pulls the body down (SPEC 4.5); a foot in
-        // the air has nothing to reach for yet.
-        if ch.legs[l].phase != LegPhase::Flight {
-            lowering = lowering.max(hip_lowering(&reach, Vec3::Y, loco.params.max_ik_adjustment));
-        }
+        // Any leg that cannot reach pulls the body down (SPEC 4.5).
+        lowering = lowering.max(hip_lowering(&reach, up, loco.params.max_ik_adjustment));
     }
     // The whole body goes down at once when a leg needs it, and comes
     // back up smoothly (never a pop upwards when a foot lets go).
-    let relax = if dt > 0.0 { (-dt / LOWERING_RELAX).exp() } else { 1.0 };
+    let relax = if dt > 0.0 {
+        (-dt / LOWERING_RELAX).exp()
+    } else {
+        1.0
+    };
     let lowering = lowering.max(ch.lowering * relax);
     ch.lowering = lowering;
     // The whole body goes down; the feet stay on their world targets.
@@ -465,7 +470,7 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
     let to_char = root.inverse();
     ch.pose.locals_mut().copy_from_slice(ch.animated.locals());
     for (l, leg) in loco.rig.legs.iter().enumerate() {
-        solve_leg(loco, ch, l, leg, &to_char, up, orientation, body);
+        solve_leg(loco, ch, l, leg, &to_char, orientation, body);
     }
     ch.model_space.compute(sk, &ch.pose);
     ch.started = true;
@@ -517,35 +522,15 @@ fn animated_base(ms: &crate::ModelSpace, leg: &crate::Leg, foot: Vec3) -> Vec3 {
     crate::analysis::footbase::base(heel, toe, foot, b)
 }
 
-fn rotation(m: &Affine3A) -> Quat {
-    let (_, r, _) = m.to_scale_rotation_translation();
-    r.normalize()
-}
-
-fn solve_leg(
-    loco: &Locomotion,
-    ch: &mut Character,
-    l: usize,
-    leg: &crate::Leg,
-    to_char: &Affine3A,
-    up_world: Vec3,
-    orientation: Quat,
-    body: Quat,
-) {
-    let sk = &loco.model.skeleton;
-    let ms = &ch.animated_space;
-    let view = ch.legs[l];
-    let ankle_m = ms.get(leg.ankle as usize);
-    let ankle = ankle_m.transform_point3(Vec3::ZERO);
-    let base = animated_base(ms, leg, ch.leg_foot[l]);
-    // The foot turned to the ground (world space): tilted from up to the
-    // ground normal (capped), and turned about it to the footprint's
-    // heading, so a planted foot does not swivel while the body turns.
-    // In flight both blend from the footprint left to the one ahead. The
-    // animated foot is flat in the frame the game gave (`orientation`),
-    // not in the leaned body, so the turn is applied in that frame.
+/// The foot turned to the ground (world space): tilted from up to the
+/// ground normal (capped), and turned about it to the footprint's
+/// heading, so a planted foot does not swivel while the body turns. In
+/// flight both blend from the footprint left to the one ahead. The
+/// animated foot is flat in the frame the game gave (`orientation`), not
+/// in the leaned body, so the turn applies in that frame: `heading` is
+/// the stance foot vector turned by it.
+fn foot_turn(loco: &Locomotion, view: &LegView, heading: Vec3, up_world: Vec3) -> Quat {
     let max_tilt = loco.params.max_foot_rotation_deg.to_radians();
-    let heading = orientation * ch.leg_foot[l];
     let turn_to = |fp: &crate::footstep::Footprint| {
         let n = fp.normal.normalize_or(up_world);
         let r_n = cap_rotation(
@@ -563,15 +548,35 @@ fn solve_leg(
         };
         yaw * r_n
     };
-    let world_turn = match view.phase {
+    match view.phase {
         LegPhase::Flight => turn_to(&view.previous)
             .slerp(turn_to(&view.next), view.progress)
             .normalize(),
         _ => turn_to(&view.footprint),
-    };
-    let tilt = (body.inverse() * world_turn * orientation).normalize();
-    let base_target = to_char.transform_point3(view.base_target);
-    let wanted = base_target + tilt * (ankle - base);
+    }
+}
+
+fn rotation(m: &Affine3A) -> Quat {
+    let (_, r, _) = m.to_scale_rotation_translation();
+    r.normalize()
+}
+
+fn solve_leg(
+    loco: &Locomotion,
+    ch: &mut Character,
+    l: usize,
+    leg: &crate::Leg,
+    to_char: &Affine3A,
+    orientation: Quat,
+    body: Quat,
+) {
+    let sk = &loco.model.skeleton;
+    let ms = &ch.animated_space;
+    let view = ch.legs[l];
+    let ankle_m = ms.get(leg.ankle as usize);
+    let ankle = ankle_m.transform_point3(Vec3::ZERO);
+    let tilt = (body.inverse() * ch.foot_turn[l] * orientation).normalize();
+    let wanted = to_char.transform_point3(ch.ankle_goal[l]);
     let target = cap_displacement(ankle, wanted, loco.params.max_ik_adjustment);
 
     // Chain IK: deltas D_i (pre-multiplied onto each chain joint's global
