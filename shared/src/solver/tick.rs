@@ -470,7 +470,7 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
     let to_char = root.inverse();
     ch.pose.locals_mut().copy_from_slice(ch.animated.locals());
     for (l, leg) in loco.rig.legs.iter().enumerate() {
-        solve_leg(loco, ch, l, leg, &to_char, orientation, body);
+        solve_leg(loco, ch, l, leg, &to_char, up, orientation, body);
     }
     ch.model_space.compute(sk, &ch.pose);
     ch.started = true;
@@ -567,6 +567,7 @@ fn solve_leg(
     l: usize,
     leg: &crate::Leg,
     to_char: &Affine3A,
+    up_world: Vec3,
     orientation: Quat,
     body: Quat,
 ) {
@@ -577,7 +578,18 @@ fn solve_leg(
     let ankle = ankle_m.transform_point3(Vec3::ZERO);
     let tilt = (body.inverse() * ch.foot_turn[l] * orientation).normalize();
     let wanted = to_char.transform_point3(ch.ankle_goal[l]);
-    let target = cap_displacement(ankle, wanted, loco.params.max_ik_adjustment);
+    // The cap (SPEC 4.5) limits what the IK adds to the animation, not
+    // the terrain under it: measure from the animated ankle carried to
+    // the level of the ground the foot is on (or between, in flight), so
+    // a foot may follow a flight of stairs but not be wrenched sideways.
+    let ground = match view.phase {
+        LegPhase::Flight => view.previous.heel.lerp(view.next.heel, view.progress),
+        _ => view.footprint.heel,
+    };
+    let up_c = to_char.transform_vector3(up_world).normalize_or(Vec3::Y);
+    let level = to_char.transform_point3(ground).dot(up_c);
+    let reference = ankle + up_c * level;
+    let target = cap_displacement(reference, wanted, loco.params.max_ik_adjustment);
 
     // Chain IK: deltas D_i (pre-multiplied onto each chain joint's global
     // rotation, totals including the parents' turns).
