@@ -167,8 +167,25 @@ impl Meter {
                     .transform_point3(leg.toe_tip_offset),
             );
             let up = up_field.at(heel);
+            // How deep a point is inside the ground: below the surface
+            // along up, but no deeper than the way out sideways (a toe
+            // that touches a crate's front face is that far into it, not
+            // as deep as the crate is tall).
+            let depth = |p: Vec3| -> Option<f32> {
+                let h = surface(p, up)?;
+                if h >= 0.0 {
+                    return Some(h);
+                }
+                let side = up.any_orthonormal_vector();
+                let other = up.cross(side);
+                let out = [side, -side, other, -other]
+                    .into_iter()
+                    .filter_map(|d| ground.raycast(&Ray::new(p, d, -h)).map(|hit| hit.distance))
+                    .fold(-h, f32::min);
+                Some(-out)
+            };
             for (k, p) in [heel, toe].into_iter().enumerate() {
-                if let Some(h) = surface(p, up) {
+                if let Some(h) = depth(p) {
                     if -h > self.deepest {
                         self.deepest = -h;
                         self.deepest_at = Some(Where {
