@@ -22,7 +22,7 @@ use crate::{
         cap_displacement, cap_rotation, hip_lowering, solve_chain, solve_two_bone, Reach, TwoBone,
     },
     math::{cyclic, cyclic_forward},
-    step_path::{flight_point, sample_trajectory, FlightEnds},
+    step_path::{clearance, flight_point, sample_trajectory, FlightEnds, FootInFlight},
     terrain::Ground,
 };
 use glam::{Affine3A, Quat, Vec3};
@@ -33,6 +33,8 @@ const MAX_DT: f32 = 0.25;
 /// A parked leg steps anyway when its footprint would turn more than this
 /// (radians): turning on the spot needs steps even when they are short.
 const PARK_MAX_TURN: f32 = 0.26;
+/// Least clearance of a foot in flight over the ground, in leg lengths.
+const FLIGHT_MARGIN: f32 = 0.01;
 /// Time constant (s) with which lowered hips come back up.
 const LOWERING_RELAX: f32 = 0.15;
 /// A leg may not straighten beyond this fraction of its length.
@@ -383,7 +385,21 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
                     to: view.next.heel,
                     to_normal: view.next.normal,
                 };
-                flight_point(&ends, up, trajectory(loco, &ch.weights, l, t), s)
+                let on_path = flight_point(&ends, up, trajectory(loco, &ch.weights, l, t), s);
+                // Raise it where the ground under and ahead of the foot
+                // is higher than the path (SPEC 4.3's "better").
+                let along = view.next.heel - view.previous.heel;
+                let flat = |v: Vec3| v - up * v.dot(up);
+                let foot = orientation * b.foot;
+                let ahead = flat(along).normalize_or(flat(foot).normalize_or_zero());
+                let probe = FootInFlight {
+                    base: on_path,
+                    foot: flat(foot),
+                    ahead,
+                    hang: flight_hang(&ch.animated_space, leg, b.foot),
+                };
+                let margin = FLIGHT_MARGIN * loco.leg_length;
+                on_path + up * clearance(ground, &probe, up, margin, gp.max_step_height)
             }
             _ => view.footprint.heel,
         };
@@ -554,6 +570,17 @@ fn foot_turn(loco: &Locomotion, view: &LegView, heading: Vec3, up_world: Vec3) -
             .normalize(),
         _ => turn_to(&view.footprint),
     }
+}
+
+/// How far the animated foot's lowest point (heel or toe tip) hangs
+/// below its foot base (character space, ≥ 0).
+fn flight_hang(ms: &crate::ModelSpace, leg: &crate::Leg, foot: Vec3) -> f32 {
+    let base = animated_base(ms, leg, foot);
+    let heel = ms.get(leg.ankle as usize).transform_point3(leg.heel_offset);
+    let toe = ms
+        .get(leg.toe as usize)
+        .transform_point3(leg.toe_tip_offset);
+    (base.y - heel.y.min(toe.y)).max(0.0)
 }
 
 fn rotation(m: &Affine3A) -> Quat {

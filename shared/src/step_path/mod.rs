@@ -2,5 +2,7 @@
 //! next, shaped like the animator's step and bent over what lies between.
 
 pub mod arc;
+pub mod clearance;
 
 pub use arc::{flight_point, obstacle_lift, sample_trajectory, FlightEnds};
+pub use clearance::{clearance, FootInFlight};

@@ -1,0 +1,120 @@
+//! "Better: sample the terrain under the path" (SPEC 4.3). The arc over
+//! the two footprints' ground planes clears a step edge only when the
+//! edge lies between them on those planes; a crate in the middle of a
+//! long step, or a riser right in front of the toe at liftoff, is not
+//! on either plane. So each tick of a flight the ground is probed under
+//! the foot and a little ahead of it, and the foot base is raised until
+//! the foot's lowest point clears the highest ground there, with the
+//! ground ahead of the toe allowed to be higher by as much as it is far
+//! away (a 45° approach), so the foot rises before it reaches a face
+//! instead of at it.
+
+use crate::terrain::{Ground, Ray};
+use glam::Vec3;
+
+/// Where the foot is this tick of its flight.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FootInFlight {
+    /// The foot base on the step path (world).
+    pub base: Vec3,
+    /// Heel → toe along the ground plane, world (its length is the foot's).
+    pub foot: Vec3,
+    /// Unit direction of travel of the step, along the ground plane.
+    pub ahead: Vec3,
+    /// How far the foot's lowest point (heel or toe) hangs below the base
+    /// along up (≥ 0).
+    pub hang: f32,
+}
+
+/// Fractions of the foot length at which the ground is probed, from the
+/// heel: under the foot, just beyond the toe tip, and ahead of it.
+const PROBES: [f32; 5] = [0.0, 0.5, 1.1, 1.6, 2.1];
+
+/// How much (≥ 0, along `up`) the foot base must rise so the foot clears
+/// the ground under and ahead of it by `margin`. `reach` bounds the probes
+/// vertically (the max step height): ground higher than that above the
+/// base is a wall the step is not going over, and is ignored.
+pub fn clearance(
+    ground: &dyn Ground,
+    foot: &FootInFlight,
+    up: Vec3,
+    margin: f32,
+    reach: f32,
+) -> f32 {
+    let length = foot.foot.length();
+    if !(length > 0.0 && reach > 0.0 && foot.base.is_finite() && up.is_finite()) {
+        return 0.0;
+    }
+    let along = foot.foot / length;
+    let lowest = foot.base.dot(up) - foot.hang.max(0.0);
+    let mut need = 0.0f32;
+    for x in PROBES {
+        let at = if x <= 1.0 {
+            foot.base + along * (x * length)
+        } else {
+            foot.base + foot.foot + foot.ahead * ((x - 1.0) * length)
+        };
+        let ray = Ray::new(at + up * reach, -up, 2.0 * reach);
+        let Some(hit) = ground.raycast(&ray) else {
+            continue;
+        };
+        // Ahead of the toe the ground may be higher by its distance.
+        let slack = (x - 1.1).max(0.0) * length;
+        let rise = hit.point.dot(up) + margin - slack - lowest;
+        need = need.max(rise);
+    }
+    need
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::terrain::{shapes, Aabb, Plane};
+
+    fn foot_at(z: f32, y: f32) -> FootInFlight {
+        FootInFlight {
+            base: Vec3::new(0.0, y, z),
+            foot: Vec3::new(0.0, 0.0, 0.25),
+            ahead: Vec3::Z,
+            hang: 0.0,
+        }
+    }
+
+    #[test]
+    fn flat_ground_below_needs_nothing() {
+        let floor = Plane::horizontal(0.0).unwrap();
+        assert_eq!(
+            clearance(&floor, &foot_at(0.0, 0.1), Vec3::Y, 0.02, 1.0),
+            0.0
+        );
+        // Just above the floor: rise to the margin.
+        let need = clearance(&floor, &foot_at(0.0, 0.005), Vec3::Y, 0.02, 1.0);
+        assert!((need - 0.015).abs() < 1e-5, "{need}");
+    }
+
+    #[test]
+    fn a_crate_under_the_toe_lifts_the_foot_over_it_and_one_ahead_less() {
+        let crate_ = Aabb::new(Vec3::new(-1.0, 0.0, 1.0), Vec3::new(1.0, 0.3, 2.0));
+        let g = shapes::boxes(5.0, &[crate_]).unwrap();
+        // Toe tip (1.1 × 0.25 ahead of the heel) over the crate's edge.
+        let need = clearance(&g, &foot_at(0.75, 0.05), Vec3::Y, 0.02, 1.0);
+        assert!((need - 0.27).abs() < 1e-4, "{need}");
+        // Crate 0.5 foot lengths beyond the toe: 0.125 of slack.
+        let need = clearance(&g, &foot_at(0.725 - 0.125 - 0.1, 0.05), Vec3::Y, 0.02, 1.0);
+        assert!(need > 0.1 && need < 0.27, "{need}");
+        // Far away: nothing.
+        let need = clearance(&g, &foot_at(-1.0, 0.05), Vec3::Y, 0.02, 1.0);
+        assert_eq!(need, 0.0);
+    }
+
+    #[test]
+    fn a_hanging_toe_counts_and_bad_input_asks_nothing() {
+        let floor = Plane::horizontal(0.0).unwrap();
+        let mut f = foot_at(0.0, 0.05);
+        f.hang = 0.06;
+        let need = clearance(&floor, &f, Vec3::Y, 0.02, 1.0);
+        assert!((need - 0.03).abs() < 1e-5, "{need}");
+        f.base = Vec3::NAN;
+        assert_eq!(clearance(&floor, &f, Vec3::Y, 0.02, 1.0), 0.0);
+    }
+}
