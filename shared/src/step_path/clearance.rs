@@ -99,9 +99,11 @@ mod tests {
         // Toe tip (1.1 × 0.25 ahead of the heel) over the crate's edge.
         let need = clearance(&g, &foot_at(0.75, 0.05), Vec3::Y, 0.02, 1.0);
         assert!((need - 0.27).abs() < 1e-4, "{need}");
-        // Crate 0.5 foot lengths beyond the toe: 0.125 of slack.
-        let need = clearance(&g, &foot_at(0.725 - 0.125 - 0.1, 0.05), Vec3::Y, 0.02, 1.0);
-        assert!(need > 0.1 && need < 0.27, "{need}");
+        // Toe at 0.9: the probe 0.6 foot lengths beyond the heel's toe
+        // end (1.05) is over the crate, with (1.6 − 1.1) × 0.25 = 0.125
+        // of slack: 0.3 + 0.02 − 0.125 − 0.05.
+        let need = clearance(&g, &foot_at(0.65, 0.05), Vec3::Y, 0.02, 1.0);
+        assert!((need - 0.145).abs() < 1e-4, "{need}");
         // Far away: nothing.
         let need = clearance(&g, &foot_at(-1.0, 0.05), Vec3::Y, 0.02, 1.0);
         assert_eq!(need, 0.0);
