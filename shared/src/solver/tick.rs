@@ -486,7 +486,13 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
     let to_char = root.inverse();
     ch.pose.locals_mut().copy_from_slice(ch.animated.locals());
     for (l, leg) in loco.rig.legs.iter().enumerate() {
-        solve_leg(loco, ch, l, leg, &to_char, up, orientation, body);
+        let at = Placement {
+            to_char,
+            up,
+            orientation,
+            body,
+        };
+        solve_leg(loco, ch, l, leg, &at);
     }
     ch.model_space.compute(sk, &ch.pose);
     ch.started = true;
@@ -588,16 +594,24 @@ fn rotation(m: &Affine3A) -> Quat {
     r.normalize()
 }
 
-fn solve_leg(
-    loco: &Locomotion,
-    ch: &mut Character,
-    l: usize,
-    leg: &crate::Leg,
-    to_char: &Affine3A,
-    up_world: Vec3,
+/// Where the character stands this tick, for the leg solves.
+#[derive(Clone, Copy)]
+struct Placement {
+    /// World → character space (after hip lowering).
+    to_char: Affine3A,
+    up: Vec3,
+    /// The orientation the game gave, and the body's (hugged, leaned).
     orientation: Quat,
     body: Quat,
-) {
+}
+
+fn solve_leg(loco: &Locomotion, ch: &mut Character, l: usize, leg: &crate::Leg, at: &Placement) {
+    let Placement {
+        to_char,
+        up: up_world,
+        orientation,
+        body,
+    } = *at;
     let sk = &loco.model.skeleton;
     let ms = &ch.animated_space;
     let view = ch.legs[l];
