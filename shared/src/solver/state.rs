@@ -79,6 +79,8 @@ pub struct Character {
     pub(super) animated_space: ModelSpace,
     pub(super) chain_rot: Vec<Quat>,
     pub(super) chain_pos: Vec<Vec3>,
+    /// Chain joint positions after the IK turns.
+    pub(super) chain_new: Vec<Vec3>,
     /// Per leg, this tick's blended heel → toe vector at stance.
     pub(super) leg_foot: Vec<Vec3>,
     /// Per leg, this tick's foot turn to the ground and ankle goal (world).
@@ -161,6 +163,7 @@ impl Character {
             animated_space: ModelSpace::new(sk),
             chain_rot: vec![Quat::IDENTITY; longest],
             chain_pos: vec![Vec3::ZERO; longest],
+            chain_new: vec![Vec3::ZERO; longest],
             leg_foot: vec![Vec3::Z; loco.rig.legs.len()],
             feet: vec![Vec3::ZERO; loco.rig.legs.len()],
             foot_turn: vec![Quat::IDENTITY; loco.rig.legs.len()],

@@ -666,30 +666,54 @@ fn solve_leg(loco: &Locomotion, ch: &mut Character, l: usize, leg: &crate::Leg, 
     let capped = (target - wanted).length() > 1e-4 * (1.0 + wanted.length());
     ch.legs[l].reach_failed = capped || (clamped && (tip_target - ch.chain_pos[0]).length() > 1e-4);
 
-    // Write local rotations: local' = parent'⁻¹ · D · global.
-    let mut parent_new = Quat::IDENTITY;
+    // Write local rotations: local' = parent'⁻¹ · D · global, where a
+    // joint's new global is its old one carried by the turn of the chain
+    // segment it hangs from. (The parent of a chain joint need not be the
+    // previous chain joint: rigs have twist and helper joints between.)
+    ch.chain_new[0] = ch.chain_pos[0];
+    for i in 1..m {
+        let d = ch.chain_rot[(i - 1).min(m - 2)];
+        ch.chain_new[i] = ch.chain_new[i - 1] + d * (ch.chain_pos[i] - ch.chain_pos[i - 1]);
+    }
+    let carried = |ch: &Character, j: u16| -> Affine3A {
+        let old = *ms.get(j as usize);
+        match carrier(sk, &leg.chain, j) {
+            Some(k) => {
+                let d = ch.chain_rot[k.min(m - 2)];
+                Affine3A::from_translation(ch.chain_new[k])
+                    * Affine3A::from_quat(d)
+                    * Affine3A::from_translation(-ch.chain_pos[k])
+                    * old
+            }
+            None => old,
+        }
+    };
+    let parent_of = |ch: &Character, j: u16| -> Affine3A {
+        sk.parent(j).map_or(Affine3A::IDENTITY, |p| carried(ch, p))
+    };
     for (i, &j) in leg.chain.iter().enumerate().take(m - 1) {
-        let g = rotation(ms.get(j as usize));
-        let new = (ch.chain_rot[i] * g).normalize();
-        let parent = if i == 0 {
-            sk.parent(j)
-                .map_or(Quat::IDENTITY, |p| rotation(ms.get(p as usize)))
-        } else {
-            parent_new
-        };
+        let new = (ch.chain_rot[i] * rotation(ms.get(j as usize))).normalize();
+        let parent = rotation(&parent_of(ch, j));
         ch.pose[j as usize].rotation = (parent.inverse() * new).normalize();
-        parent_new = new;
     }
     // The foot: its animated orientation turned by the tilt.
     let foot_new = (tilt * rotation(ankle_m)).normalize();
+    let p = parent_of(ch, leg.ankle);
+    ch.pose[leg.ankle as usize].rotation = (rotation(&p).inverse() * foot_new).normalize();
     if leg.separate_foot() {
-        let p = sk
-            .parent(leg.ankle)
-            .map_or(Affine3A::IDENTITY, |p| *ms.get(p as usize));
-        let pr = rotation(&p);
-        ch.pose[leg.ankle as usize].rotation = (pr.inverse() * foot_new).normalize();
         ch.pose[leg.ankle as usize].translation = p.inverse().transform_point3(target);
-    } else {
-        ch.pose[leg.ankle as usize].rotation = (parent_new.inverse() * foot_new).normalize();
     }
+}
+
+/// The index in `chain` of the deepest chain joint among `j` and its
+/// ancestors: the segment whose IK turn carries `j` along.
+fn carrier(sk: &crate::Skeleton, chain: &[u16], j: u16) -> Option<usize> {
+    let mut at = Some(j);
+    while let Some(x) = at {
+        if let Some(i) = chain.iter().position(|&c| c == x) {
+            return Some(i);
+        }
+        at = sk.parent(x);
+    }
+    None
 }
