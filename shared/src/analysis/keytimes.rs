@@ -247,9 +247,12 @@ pub fn key_times(
     let mut fwd = Vec::new();
     let mut back = Vec::new();
     for m in &contact {
-        // Above the lowest point by a tenth of the range, and well above
-        // what noise alone reaches.
-        let threshold = m.min + (options.lift_height * range).max(4.0 * m.noise);
+        // Above where the marker stands at stance by a tenth of the range,
+        // and well above what noise alone reaches. (Not above its lowest
+        // point: a toe that dips below the floor as the heel rises, as in
+        // many game clips, would stand "above the threshold" all stance.)
+        let level = m.min.max(m.h[stance]);
+        let threshold = level + (options.lift_height * range).max(4.0 * m.noise);
         let f = bend_search(m.h, stance, 1, spread, range, threshold);
         let b = bend_search(m.h, stance, -1, spread, range, threshold);
         match (f, b) {

@@ -36,9 +36,14 @@ pub struct TwoBoneSolution {
 /// straight (a straight knee has no defined bend direction).
 const MAX_EXTENSION: f32 = 0.999;
 
-/// Solves the leg for `target`. `pole` is used only when the animated leg
-/// is straight, so its knee plane is undefined: the knee then bends
-/// towards `pole` (e.g. the character's forward for a human knee).
+/// Below this angle between hip→knee and hip→ankle (radians, 2°) the
+/// animated leg counts as (nearly) straight.
+const STRAIGHT: f32 = 0.035;
+
+/// Solves the leg for `target`. `pole` (a point) matters only when the
+/// animated leg is (nearly) straight, so its knee plane is undefined or
+/// noise: the knee then bends towards `pole` (e.g. a point in front of a
+/// human knee).
 pub fn solve_two_bone(leg: &TwoBone, target: Vec3, pole: Vec3) -> TwoBoneSolution {
     let TwoBone {
         hip: a,
@@ -68,63 +73,67 @@ pub fn solve_two_bone(leg: &TwoBone, target: Vec3, pole: Vec3) -> TwoBoneSolutio
     let d = wanted.clamp(min_reach, max_reach);
     let clamped = (d - wanted).abs() > 1e-6;
 
-    // The knee plane: spanned by hip→ankle and hip→knee as animated.
+    // The knee plane's normal: hip→ankle × hip→knee as animated. A nearly
+    // straight animated leg has a plane made of noise (and a knee that
+    // passes through straight flips it), so below STRAIGHT it blends
+    // towards the plane through the pole, and is that plane when the leg
+    // is fully straight.
     let ac = c - a;
     let ab = b - a;
-    let mut axis = ac.cross(ab);
-    if axis.length_squared() < 1e-12 * (l1 * l1 * l2 * l2) {
-        // Straight leg: bend towards the pole.
-        axis = ac.cross(pole - a).normalize_or_zero();
-        if axis == Vec3::ZERO {
-            axis = ac.any_orthonormal_vector();
-        }
-    }
-    let axis = axis.normalize();
+    let dir_ac = ac.normalize_or(ab / l1);
+    let anim = ac.cross(ab);
+    let full = (ac.length() * l1 * STRAIGHT.sin()).max(1e-12);
+    let w = (1.0 - anim.length() / full).clamp(0.0, 1.0);
+    let mut n = anim + ac.cross(pole - a).normalize_or_zero() * (full * w);
+    n -= dir_ac * n.dot(dir_ac);
+    let n = n
+        .try_normalize()
+        .unwrap_or_else(|| dir_ac.any_orthonormal_vector());
 
-    // Angles in their well-conditioned forms: atan2 of cross and dot for
-    // the animated ones, and for the law of cosines θ = 2 atan2(√(1−c),
-    // √(1+c)) with 1 ± c factored into sums and differences of lengths,
-    // so a nearly straight leg (θ near π, where acos loses half its
-    // digits) still lands on the target to float precision.
-    let angle = |u: Vec3, v: Vec3| u.cross(v).length().atan2(u.dot(v));
+    // The wanted hip angle (between hip→ankle and hip→knee), in the
+    // well-conditioned form θ = 2 atan2(√(1−c), √(1+c)) with 1 ± c
+    // factored into sums and differences of lengths, so a nearly straight
+    // leg (where acos loses half its digits) still lands on the target to
+    // float precision.
     let from_factors = |one_minus: f32, one_plus: f32| {
         2.0 * one_minus.max(0.0).sqrt().atan2(one_plus.max(0.0).sqrt())
     };
-    // Current and wanted angle at the hip (between hip→ankle and
-    // hip→knee) and at the knee (between knee→hip and knee→ankle).
-    let hip_now = if ac.length_squared() > 1e-12 {
-        angle(ac, ab)
-    } else {
-        0.0
-    };
-    let knee_now = angle(a - b, c - b);
     let hip_want = from_factors(
         (l2 - l1 + d) * (l2 + l1 - d) / (2.0 * l1 * d),
         (l1 + d - l2) * (l1 + d + l2) / (2.0 * l1 * d),
     );
-    let knee_want = from_factors(
-        (d - l1 + l2) * (d + l1 - l2) / (2.0 * l1 * l2),
-        (l1 + l2 - d) * (l1 + l2 + d) / (2.0 * l1 * l2),
-    );
 
-    // With axis = ac × ab, turning hip→knee by +θ about it moves it away
-    // from hip→ankle (the hip angle opens by θ), and turning knee→ankle by
-    // +φ opens the knee angle by φ.
-    let r_hip = Quat::from_axis_angle(axis, hip_want - hip_now);
-    let r_knee = Quat::from_axis_angle(axis, knee_want - knee_now);
-    // Where the ankle is after the bend, then swing it onto the target.
-    let b1 = a + r_hip * ab;
-    let c1 = b1 + r_hip * (r_knee * (c - b));
-    let dir_target = (target - a).normalize_or(ac.normalize_or(Vec3::NEG_Y));
-    let swing = crate::math::rotation_arc((c1 - a).normalize_or(dir_target), dir_target);
-    let hip = swing * r_hip;
-    let ankle = a + dir_target * d;
+    // The solved leg: the plane swung with the hip→ankle line onto the
+    // target, the knee in it on the same side as animated.
+    let dir_t = (target - a).normalize_or(dir_ac);
+    let n_t = crate::math::rotation_arc(dir_ac, dir_t) * n;
+    let side = n_t.cross(dir_t);
+    let knee_new = a + (dir_t * hip_want.cos() + side * hip_want.sin()) * l1;
+    let ankle = a + dir_t * d;
+    // Hip: the thigh and the plane as animated onto the new ones (a
+    // frame, so the leg's twist about itself is kept). Knee: after the
+    // hip's turn, the shin onto the new ankle.
+    let hip = frame_rotation(ab, n, knee_new - a, n_t);
+    let shin = (hip * (c - b)).normalize_or(dir_t);
+    let knee = crate::math::rotation_arc(shin, (ankle - knee_new).normalize_or(shin));
     TwoBoneSolution {
         hip,
-        knee: hip * r_knee * hip.inverse(),
+        knee,
         ankle,
         clamped,
     }
+}
+
+/// The rotation taking the frame (`u`, `n` made perpendicular to it) to
+/// (`u2`, `n2` likewise).
+fn frame_rotation(u: Vec3, n: Vec3, u2: Vec3, n2: Vec3) -> Quat {
+    let frame = |u: Vec3, n: Vec3| {
+        let x = u.normalize_or(Vec3::X);
+        let z = (n - x * n.dot(x)).normalize_or(x.any_orthonormal_vector());
+        glam::Mat3::from_cols(x, z.cross(x), z)
+    };
+    let r = frame(u2, n2) * frame(u, n).transpose();
+    Quat::from_mat3(&r).normalize()
 }
 
 #[cfg(test)]

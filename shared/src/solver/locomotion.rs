@@ -25,6 +25,10 @@ pub struct Locomotion {
     pub rules: CycleRules,
     /// Mean leg length along the chains at the rest pose.
     pub leg_length: f32,
+    /// Per leg, which way its knee (the chain's second joint) stands off
+    /// the hip → tip line as animated (character space, unit): the pole
+    /// for a frame in which the leg is straight.
+    pub knee_directions: Vec<glam::Vec3>,
 }
 
 impl Locomotion {
@@ -71,6 +75,7 @@ impl Locomotion {
             })
             .collect();
         let leg_length = rest_leg_length(&model, &rig);
+        let knee_directions = knee_directions(&model, &rig, &analyses);
         let params = params.scaled_for(leg_length);
         let rules = CycleRules {
             max_step_duration: params.max_step_duration,
@@ -85,6 +90,7 @@ impl Locomotion {
             played,
             rules,
             leg_length,
+            knee_directions,
         })
     }
 }
@@ -105,4 +111,42 @@ fn rest_leg_length(model: &Model, rig: &Rig) -> f32 {
         })
         .sum();
     total / rig.legs.len().max(1) as f32
+}
+
+/// Per leg, the mean direction in which the knee stands off the hip → tip
+/// line over the rest pose and the cycles (16 samples of each); forward
+/// (+Z) when the leg never bends.
+fn knee_directions(model: &Model, rig: &Rig, analyses: &[ClipAnalysis]) -> Vec<glam::Vec3> {
+    use glam::Vec3;
+    let sk = &model.skeleton;
+    let mut ms = crate::ModelSpace::new(sk);
+    let mut pose = sk.rest_pose();
+    let mut sums = vec![Vec3::ZERO; rig.legs.len()];
+    let mut add = |ms: &crate::ModelSpace| {
+        for (sum, leg) in sums.iter_mut().zip(&rig.legs) {
+            let (Some(&hip), Some(&knee), Some(&tip)) =
+                (leg.chain.first(), leg.chain.get(1), leg.chain.last())
+            else {
+                continue;
+            };
+            let p = |j: u16| Vec3::from(ms.get(j as usize).translation);
+            let line = (p(tip) - p(hip)).normalize_or_zero();
+            let off = p(knee) - p(hip);
+            *sum += off - line * off.dot(line);
+        }
+    };
+    ms.compute(sk, &pose);
+    add(&ms);
+    for (clip, a) in model.clips.iter().zip(analyses) {
+        if a.kind != ClipKind::Cycle {
+            continue;
+        }
+        for k in 0..16 {
+            let t = clip.duration() * k as f32 / 16.0;
+            clip.sample(sk, t, crate::Wrap::Loop, &mut pose);
+            ms.compute(sk, &pose);
+            add(&ms);
+        }
+    }
+    sums.into_iter().map(|s| s.normalize_or(Vec3::Z)).collect()
 }

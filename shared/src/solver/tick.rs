@@ -235,7 +235,7 @@ pub fn animate(loco: &Locomotion, ch: &mut Character, input: &Input) {
     }
     ch.pose.locals_mut().copy_from_slice(ch.animated.locals());
     ch.model_space.copy_from(&ch.animated_space);
-    ch.root_position = f.position;
+    ch.root_position = f.position - f.up * loco.rig.ground_height;
     ch.root_orientation = f.orientation;
     ch.started = true;
 }
@@ -287,7 +287,10 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
     // 3. Animated pose.
     animated_pose(loco, ch);
     let sk = &loco.model.skeleton;
-    let root = Affine3A::from_rotation_translation(orientation, position);
+    // The clips' ground (the rig's ground height in model space) goes on
+    // the terrain: the model's origin sits that much above the root.
+    let origin = position - up * loco.rig.ground_height;
+    let root = Affine3A::from_rotation_translation(orientation, origin);
     let motion = Motion {
         position,
         orientation,
@@ -398,7 +401,9 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
                     ahead,
                     hang: flight_hang(&ch.animated_space, leg, b.foot),
                 };
-                let margin = FLIGHT_MARGIN * loco.leg_length;
+                // The margin fades out at both ends, where the animator's
+                // foot meets the ground.
+                let margin = FLIGHT_MARGIN * loco.leg_length * (std::f32::consts::PI * s).sin();
                 on_path + up * clearance(ground, &probe, up, margin, gp.max_step_height)
             }
             _ => view.footprint.heel,
@@ -433,7 +438,7 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
         p.ground_hug_z,
     );
     let body = (lean * hug * orientation).normalize();
-    let root = Affine3A::from_rotation_translation(body, position);
+    let root = Affine3A::from_rotation_translation(body, origin);
 
     // 6–7. Targets for the ankles, hip lowering, IK.
     let mut lowering = 0.0f32;
@@ -462,9 +467,19 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
                     .distance(ms.get(w[1] as usize).translation)
             })
             .sum();
+        // A separate foot effector rides at its animated offset from the
+        // chain's tip (see `solve_leg`): the chain must reach the tip.
+        let tip_goal = if leg.separate_foot() {
+            let tip = ms
+                .get(leg.chain[leg.chain.len() - 1] as usize)
+                .transform_point3(Vec3::ZERO);
+            goal + root.transform_vector3(tip - ankle)
+        } else {
+            goal
+        };
         reach[0] = Reach {
             hip,
-            target: goal,
+            target: tip_goal,
             length: length * MAX_EXTENSION,
         };
         // Any leg that cannot reach pulls the body down (SPEC 4.5).
@@ -480,7 +495,7 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
     let lowering = lowering.max(ch.lowering * relax);
     ch.lowering = lowering;
     // The whole body goes down; the feet stay on their world targets.
-    ch.root_position = position - up * lowering;
+    ch.root_position = origin - up * lowering;
     ch.root_orientation = body;
     let root = Affine3A::from_rotation_translation(body, ch.root_position);
     let to_char = root.inverse();
@@ -653,7 +668,7 @@ fn solve_leg(loco: &Locomotion, ch: &mut Character, l: usize, leg: &crate::Leg, 
                 ankle: ch.chain_pos[2],
             },
             tip_target,
-            Vec3::Z,
+            ch.chain_pos[1] + loco.knee_directions[l] * loco.leg_length,
         );
         ch.chain_rot[0] = s.hip;
         ch.chain_rot[1] = s.knee * s.hip;
