@@ -21,6 +21,10 @@
 //!   unused clips cost).
 //! - `sample/robot_43joints`: sampling one robot clip and computing model
 //!   space, i.e. plain playback, so a tick can be read as a multiple of it.
+//! - `ik/chain/{quadruped,hexapod}`: one `ik::solve_chain` call on the
+//!   demo's first leg (its walk's first frame), the target cycling through
+//!   nearer, farther and sideways of the animated tip, so the cost of the
+//!   chain IK can be read apart from the rest of the tick.
 //!
 //! "Joints" in the robot's names are the 43 joints its skins bind. Its
 //! imported skeleton has 63 nodes (the armature plus the nodes carrying
@@ -229,5 +233,60 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench);
+/// One leg's chain joints (model space, the walk's first frame) of a
+/// built-in demo, and targets around its tip: within reach, nearer the
+/// hip, sideways, and out of reach.
+fn demo_chain(name: &str) -> (Vec<Vec3>, Vec<Vec3>) {
+    let d = demo::build(name, &Default::default()).expect("demo character");
+    let rig = d.truth_rig().expect("truth rig");
+    let sk = &d.model.skeleton;
+    let clip = d
+        .model
+        .clips
+        .iter()
+        .find(|c| c.name.contains("walk"))
+        .unwrap_or(&d.model.clips[0]);
+    let mut pose = sk.rest_pose();
+    clip.sample(sk, 0.0, Wrap::Loop, &mut pose);
+    let mut ms = ModelSpace::new(sk);
+    ms.compute(sk, &pose);
+    let leg = &rig.legs[0];
+    let joints: Vec<Vec3> = leg
+        .chain
+        .iter()
+        .map(|&j| ms.get(j as usize).transform_point3(Vec3::ZERO))
+        .collect();
+    let (hip, tip) = (joints[0], *joints.last().unwrap());
+    let len: f32 = joints.windows(2).map(|w| (w[1] - w[0]).length()).sum();
+    let targets = vec![
+        tip + Vec3::new(0.0, 0.05, 0.03) * len,
+        hip + (tip - hip) * 0.8,
+        tip + Vec3::new(0.08, -0.02, -0.05) * len,
+        hip + (tip - hip).normalize() * 2.0 * len,
+    ];
+    (joints, targets)
+}
+
+fn bench_chain(c: &mut Criterion) {
+    let mut g = c.benchmark_group("ik/chain");
+    for name in ["quadruped", "hexapod"] {
+        let (joints, targets) = demo_chain(name);
+        eprintln!("ik/chain/{name}: {} segments", joints.len() - 1);
+        let mut rotations = vec![Quat::IDENTITY; joints.len() - 1];
+        let mut k = 0;
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                k = (k + 1) % targets.len();
+                black_box(footfall::ik::solve_chain(
+                    black_box(&joints),
+                    black_box(targets[k]),
+                    &mut rotations,
+                ))
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench, bench_chain);
 criterion_main!(benches);

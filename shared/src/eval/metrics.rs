@@ -46,6 +46,10 @@ pub struct Metrics {
     /// Where the longest planted slide happened.
     #[serde(skip)]
     pub skate_at: Option<Where>,
+    /// The joint with the largest pop (the skeleton's length = the body)
+    /// and the tick its largest change happened.
+    #[serde(skip)]
+    pub pop_at: Option<(usize, usize)>,
 }
 
 /// A tick (counted over all runs), a leg, and which point of the foot.
@@ -76,6 +80,8 @@ pub struct Meter {
     /// change of each.
     prev: Vec<(Quat, Quat)>,
     max_solved: Vec<f32>,
+    /// Tick of each joint's largest solved change.
+    max_solved_at: Vec<usize>,
     max_raw: Vec<f32>,
     has_prev: bool,
     fail_ticks: usize,
@@ -110,6 +116,7 @@ impl Meter {
             fid_n: 0,
             prev: vec![(Quat::IDENTITY, Quat::IDENTITY); n],
             max_solved: vec![0.0; n],
+            max_solved_at: vec![0; n],
             max_raw: vec![0.0; n],
             has_prev: false,
             fail_ticks: 0,
@@ -258,7 +265,11 @@ impl Meter {
             }
             if self.has_prev {
                 let (ps, pr) = self.prev[j];
-                self.max_solved[j] = self.max_solved[j].max(s.angle_between(ps));
+                let change = s.angle_between(ps);
+                if change > self.max_solved[j] {
+                    self.max_solved[j] = change;
+                    self.max_solved_at[j] = self.ticks;
+                }
                 self.max_raw[j] = self.max_raw[j].max(r.angle_between(pr));
             }
             self.prev[j] = (s, r);
@@ -269,12 +280,19 @@ impl Meter {
     /// The results so far.
     pub fn finish(&mut self) -> Metrics {
         self.close_phases();
-        let pop = self
+        let (pop, pop_joint) = self
             .max_solved
             .iter()
             .zip(&self.max_raw)
             .map(|(s, r)| (s - r).max(0.0))
-            .fold(0.0f32, f32::max);
+            .enumerate()
+            .fold((0.0f32, None), |(best, at), (j, p)| {
+                if p > best {
+                    (p, Some(j))
+                } else {
+                    (best, at)
+                }
+            });
         Metrics {
             skate_mm: (self.skate_sum / self.phases.max(1) as f64) as f32 * self.mm,
             penetration_mm: self.deepest.max(0.0) * self.mm,
@@ -289,6 +307,7 @@ impl Meter {
             ticks: self.ticks,
             deepest_at: self.deepest_at,
             skate_at: self.skate_at,
+            pop_at: pop_joint.map(|j| (j, self.max_solved_at[j])),
         }
     }
 }

@@ -7,9 +7,17 @@
 //! factor*: bend the whole chain a little more or a little less, as the
 //! animator shaped it, until the hip→ankle distance is right, then swing
 //! the chain about the hip onto the target. The reach is monotonic in the
-//! factor for the bends legs have, so a bisection finds it exactly.
+//! factor for the bends legs have until the chain folds over itself, so
+//! the search walks a coarse grid of factors from straight (0) towards
+//! more bent, stops at the first grid cell whose ends straddle the wanted
+//! distance, and solves within that cell by regula falsi.
+//!
+//! This runs for every multi-segment leg every tick, so the search is
+//! made cheap: each joint's bend (axis and angle) is taken apart once per
+//! solve, and one evaluation of the reach then costs one `sin_cos`, one
+//! quaternion product and one vector rotation per joint.
 
-use glam::{Quat, Vec3};
+use glam::{Quat, Vec3, Vec4};
 
 /// Where the tip ends up and whether the target was out of reach.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -20,11 +28,21 @@ pub struct ChainSolution {
 
 /// Largest multiple of the animated bend the search will use.
 const MAX_BEND_SCALE: f32 = 4.0;
-/// Bisection steps: 2^-30 of the scale range, far below float precision
-/// on the distance.
-const STEPS: usize = 30;
-/// Coarse scan of the bend scale for where the chain is shortest.
+/// Grid of the bend scale over `0..=MAX_BEND_SCALE` (steps of 1/8 of the
+/// animated bend) on which the fold-over is looked for. The reach of a
+/// leg-like chain turns far more slowly than that, so the first cell that
+/// straddles the wanted distance lies before the fold-over and holds one
+/// solution (a chain whose reach turned within one cell could fool this,
+/// as it could any coarse scan).
 const SCAN: usize = 32;
+/// Most regula-falsi steps within the cell. The Illinois variant converges
+/// superlinearly (typically 4–6 steps to float precision); the cap only
+/// bounds the cost when rounding noise keeps it from meeting `TOLERANCE`.
+const REFINE: usize = 24;
+/// Stop refining when the reach is this close to the wanted distance,
+/// relative to the chain's length: a few float ulps, which is all the
+/// forward kinematics can resolve.
+const TOLERANCE: f32 = 2.0 * f32::EPSILON;
 
 /// Solves the chain `joints` (hip first, tip last; at least three points,
 /// i.e. two segments) for `target`. Writes into `rotations[i]` (one per
@@ -48,62 +66,21 @@ pub fn solve_chain(joints: &[Vec3], target: Vec3, rotations: &mut [Quat]) -> Cha
     if wanted < 1e-9 {
         return unchanged;
     }
-    // Reach for a bend scale: forward kinematics of segment directions,
-    // each joint's animated bend (the arc from the previous segment's
-    // direction to its own) scaled by `s`.
-    let reach = |s: f32, rotations: &mut [Quat]| -> Vec3 {
-        let mut acc = Quat::IDENTITY;
-        let mut end = hip;
-        for i in 0..m {
-            let seg = joints[i + 1] - joints[i];
-            if i > 0 {
-                let prev = (joints[i] - joints[i - 1]).normalize_or_zero();
-                let cur = seg.normalize_or_zero();
-                let bend = crate::math::rotation_arc(prev, cur);
-                let (axis, angle) = bend.to_axis_angle();
-                // acc · B(s) · B⁻¹ keeps the frames consistent: segment i
-                // is turned by whatever turned its parent, then by the
-                // scaled bend instead of the animated one.
-                acc = acc * Quat::from_axis_angle(axis, angle * s) * bend.inverse();
-            }
-            rotations[i] = acc;
-            end += acc * seg;
-        }
-        end
-    };
-    let dist = |s: f32, r: &mut [Quat]| (reach(s, r) - hip).length();
-    // Straightest (s = 0) reaches farthest. Bending more shortens the
-    // reach until a zig-zag chain starts to fold over itself, so find
-    // where it is shortest on a coarse scan and search only up to there,
-    // where the reach is monotonic.
-    let mut fold = (dist(0.0, rotations), 0.0f32);
-    for k in 1..=SCAN {
-        let s = MAX_BEND_SCALE * k as f32 / SCAN as f32;
-        let d = dist(s, rotations);
-        if d < fold.0 {
-            fold = (d, s);
-        }
+    // Each joint's animated bend (the arc from the previous segment's
+    // direction to its own), as axis and angle. Until the final forward
+    // kinematics overwrites them, `rotations[1..]` holds these (packed as
+    // axis xyz, angle w, *not* rotations) so that the search needs no
+    // storage of its own however long the chain.
+    let mut length = (joints[1] - joints[0]).length();
+    for i in 1..m {
+        let prev = (joints[i] - joints[i - 1]).normalize_or_zero();
+        let cur = (joints[i + 1] - joints[i]).normalize_or_zero();
+        let (axis, angle) = crate::math::rotation_arc(prev, cur).to_axis_angle();
+        rotations[i] = pack_bend(axis, angle);
+        length += (joints[i + 1] - joints[i]).length();
     }
-    let (near, fold) = fold;
-    let far = dist(0.0, rotations);
-    let clamped = wanted > far || wanted < near;
-    let s = if wanted >= far {
-        0.0
-    } else if wanted <= near {
-        fold
-    } else {
-        let (mut lo, mut hi) = (0.0f32, fold);
-        for _ in 0..STEPS {
-            let mid = 0.5 * (lo + hi);
-            if dist(mid, rotations) > wanted {
-                lo = mid;
-            } else {
-                hi = mid;
-            }
-        }
-        0.5 * (lo + hi)
-    };
-    let end = reach(s, rotations);
+    let s = search(joints, wanted, length, rotations);
+    let end = reach(joints, s.scale, rotations, true);
     // Swing the bent chain about the hip onto the target.
     let swing = crate::math::rotation_arc(
         (end - hip).normalize_or(Vec3::NEG_Y),
@@ -112,8 +89,154 @@ pub fn solve_chain(joints: &[Vec3], target: Vec3, rotations: &mut [Quat]) -> Cha
     rotations.iter_mut().for_each(|r| *r = swing * *r);
     ChainSolution {
         tip: hip + swing * (end - hip),
-        clamped,
+        clamped: s.clamped,
     }
+}
+
+/// The bend scale the chain is solved at, and whether the wanted distance
+/// was out of reach (the scale then gives the nearest reachable one).
+struct Scale {
+    scale: f32,
+    clamped: bool,
+}
+
+/// Finds the bend scale whose reach (tip to hip distance) is `wanted`,
+/// given the bends packed in `bends[1..]`.
+///
+/// Straightest (scale 0) reaches farthest. Bending more shortens the reach
+/// until a zig-zag chain starts to fold over itself, after which it grows
+/// again, so the reach is not monotonic over the whole range. Walking the
+/// grid from 0 and stopping at the first cell that straddles `wanted`
+/// finds the solution on the monotonic branch, before any fold-over; most
+/// targets are near the animated pose (scale 1), a third of the way along.
+/// If no cell straddles it, the target is nearer the hip than the chain
+/// can fold: use the grid scale of the shortest reach, the nearest it gets.
+///
+/// This gives what searching the whole grid for the shortest reach and
+/// bisecting up to it gives (a test checks the two agree), in about a
+/// quarter of the evaluations for typical targets; and where the reach
+/// has several dips it takes the first solution rather than whichever the
+/// bisection happened on.
+fn search(joints: &[Vec3], wanted: f32, length: f32, bends: &mut [Quat]) -> Scale {
+    let dist = |s: f32, bends: &mut [Quat]| (reach(joints, s, bends, false) - joints[0]).length();
+    let far = dist(0.0, bends);
+    if wanted >= far {
+        return Scale {
+            scale: 0.0,
+            clamped: wanted > far,
+        };
+    }
+    let (mut lo, mut d_lo) = (0.0f32, far);
+    let (mut near, mut fold) = (far, 0.0f32);
+    for k in 1..=SCAN {
+        let hi = MAX_BEND_SCALE * k as f32 / SCAN as f32;
+        let d_hi = dist(hi, bends);
+        if d_hi <= wanted {
+            return Scale {
+                scale: refine(
+                    &mut |s| dist(s, bends),
+                    wanted,
+                    length,
+                    (lo, d_lo),
+                    (hi, d_hi),
+                ),
+                clamped: false,
+            };
+        }
+        if d_hi < near {
+            (near, fold) = (d_hi, hi);
+        }
+        (lo, d_lo) = (hi, d_hi);
+    }
+    Scale {
+        scale: fold,
+        clamped: true,
+    }
+}
+
+/// Solves `dist(s) = wanted` for `s` in the cell `lo..=hi`, where
+/// `dist(lo) > wanted >= dist(hi)`, by regula falsi with the Illinois
+/// modification (halve the weight of an end that stays put twice, so
+/// neither end sticks and convergence is superlinear). The reach is smooth
+/// and monotonic within the cell, so this takes a handful of evaluations
+/// where bisection would take thirty.
+fn refine(
+    dist: &mut impl FnMut(f32) -> f32,
+    wanted: f32,
+    length: f32,
+    (mut a, d_a): (f32, f32),
+    (mut b, d_b): (f32, f32),
+) -> f32 {
+    let (mut fa, mut fb) = (d_a - wanted, d_b - wanted);
+    let tolerance = TOLERANCE * length;
+    if fb >= -tolerance {
+        return b;
+    }
+    // Which end moved last: +1 for `a`, -1 for `b`.
+    let mut last = 0;
+    let mut c = b;
+    for _ in 0..REFINE {
+        c = (a * fb - b * fa) / (fb - fa);
+        // Rounding can land on (or past) an end; bisect then instead.
+        if !(c > a && c < b) {
+            c = 0.5 * (a + b);
+        }
+        let fc = dist(c) - wanted;
+        if fc.abs() <= tolerance || b - a <= f32::EPSILON * b {
+            break;
+        }
+        if fc > 0.0 {
+            (a, fa) = (c, fc);
+            if last == 1 {
+                fb *= 0.5;
+            }
+            last = 1;
+        } else {
+            (b, fb) = (c, fc);
+            if last == -1 {
+                fa *= 0.5;
+            }
+            last = -1;
+        }
+    }
+    c
+}
+
+/// Forward kinematics at bend scale `s`: where the tip of the chain ends
+/// up when every joint's animated bend (packed in `bends[1..]`, see
+/// [`solve_chain`]) is scaled by `s`. With `write`, replaces the packed
+/// bends by each segment's rotation (the result of the solve, before the
+/// swing); the bend of joint `i` is read before segment `i` is written.
+///
+/// Segment `i` is turned by whatever turned its parent (`acc`), then by
+/// its scaled bend instead of the animated one: `acc · B(s) · B⁻¹`, and as
+/// `B(s)` and `B` share an axis that is one rotation, by `(s − 1)` times
+/// the angle.
+fn reach(joints: &[Vec3], s: f32, bends: &mut [Quat], write: bool) -> Vec3 {
+    let mut acc = Quat::IDENTITY;
+    let mut end = joints[1];
+    if write {
+        bends[0] = acc;
+    }
+    for i in 1..bends.len() {
+        let (axis, angle) = unpack_bend(bends[i]);
+        acc *= Quat::from_axis_angle(axis, angle * (s - 1.0));
+        if write {
+            bends[i] = acc;
+        }
+        end += acc * (joints[i + 1] - joints[i]);
+    }
+    end
+}
+
+/// A joint's bend packed into a `Quat` slot of the output (not a rotation).
+fn pack_bend(axis: Vec3, angle: f32) -> Quat {
+    Quat::from_vec4(axis.extend(angle))
+}
+
+fn unpack_bend(q: Quat) -> (Vec3, f32) {
+    let v = Vec4::from(q);
+    (v.truncate(), v.w)
 }
 
 #[cfg(test)]
@@ -263,5 +386,148 @@ mod tests {
             solve_chain(&leg[..2], Vec3::ZERO, &mut r1).clamped,
             "one segment is not a leg"
         );
+    }
+
+    /// The plain form of the method, as first written: recomputes every
+    /// bend for each evaluation, finds the fold-over on the whole grid and
+    /// bisects. The fast solver must agree with it.
+    fn reference(joints: &[Vec3], target: Vec3, rotations: &mut [Quat]) -> ChainSolution {
+        const STEPS: usize = 30;
+        let m = joints.len().saturating_sub(1);
+        let rotations = &mut rotations[..m];
+        rotations.iter_mut().for_each(|r| *r = Quat::IDENTITY);
+        let tip = joints.last().copied().unwrap_or(target);
+        let unchanged = ChainSolution { tip, clamped: true };
+        if m < 2 || !target.is_finite() || joints.iter().any(|p| !p.is_finite()) {
+            return unchanged;
+        }
+        let hip = joints[0];
+        let wanted = (target - hip).length();
+        if wanted < 1e-9 {
+            return unchanged;
+        }
+        // Reach for a bend scale: forward kinematics of segment directions,
+        // each joint's animated bend (the arc from the previous segment's
+        // direction to its own) scaled by `s`.
+        let reach = |s: f32, rotations: &mut [Quat]| -> Vec3 {
+            let mut acc = Quat::IDENTITY;
+            let mut end = hip;
+            for i in 0..m {
+                let seg = joints[i + 1] - joints[i];
+                if i > 0 {
+                    let prev = (joints[i] - joints[i - 1]).normalize_or_zero();
+                    let cur = seg.normalize_or_zero();
+                    let bend = crate::math::rotation_arc(prev, cur);
+                    let (axis, angle) = bend.to_axis_angle();
+                    // acc · B(s) · B⁻¹ keeps the frames consistent: segment i
+                    // is turned by whatever turned its parent, then by the
+                    // scaled bend instead of the animated one.
+                    acc = acc * Quat::from_axis_angle(axis, angle * s) * bend.inverse();
+                }
+                rotations[i] = acc;
+                end += acc * seg;
+            }
+            end
+        };
+        let dist = |s: f32, r: &mut [Quat]| (reach(s, r) - hip).length();
+        // Straightest (s = 0) reaches farthest. Bending more shortens the
+        // reach until a zig-zag chain starts to fold over itself, so find
+        // where it is shortest on a coarse scan and search only up to there,
+        // where the reach is monotonic.
+        let mut fold = (dist(0.0, rotations), 0.0f32);
+        for k in 1..=SCAN {
+            let s = MAX_BEND_SCALE * k as f32 / SCAN as f32;
+            let d = dist(s, rotations);
+            if d < fold.0 {
+                fold = (d, s);
+            }
+        }
+        let (near, fold) = fold;
+        let far = dist(0.0, rotations);
+        let clamped = wanted > far || wanted < near;
+        let s = if wanted >= far {
+            0.0
+        } else if wanted <= near {
+            fold
+        } else {
+            let (mut lo, mut hi) = (0.0f32, fold);
+            for _ in 0..STEPS {
+                let mid = 0.5 * (lo + hi);
+                if dist(mid, rotations) > wanted {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            0.5 * (lo + hi)
+        };
+        let end = reach(s, rotations);
+        // Swing the bent chain about the hip onto the target.
+        let swing = crate::math::rotation_arc(
+            (end - hip).normalize_or(Vec3::NEG_Y),
+            (target - hip) / wanted,
+        );
+        rotations.iter_mut().for_each(|r| *r = swing * *r);
+        ChainSolution {
+            tip: hip + swing * (end - hip),
+            clamped,
+        }
+    }
+
+    /// A tiny deterministic generator (xorshift), uniform in [-1, 1).
+    fn rng(state: &mut u32) -> f32 {
+        *state ^= *state << 13;
+        *state ^= *state >> 17;
+        *state ^= *state << 5;
+        (*state >> 8) as f32 / (1u32 << 23) as f32 - 1.0
+    }
+
+    #[test]
+    fn agrees_with_the_plain_scan_and_bisection() {
+        let mut state = 0x9e37_79b9;
+        let (mut differ, mut total) = (0, 0);
+        for _ in 0..400 {
+            // Zig-zag legs of 2–5 segments hanging down, bent either way.
+            let n = 3 + (rng(&mut state).abs() * 4.0) as usize;
+            let mut leg = [Vec3::ZERO; 6];
+            leg[0] = Vec3::new(rng(&mut state), 1.0, rng(&mut state)) * 0.1;
+            for i in 1..n {
+                let side = if i % 2 == 0 { 1.0 } else { -1.0 };
+                let d = Vec3::new(
+                    0.3 * rng(&mut state),
+                    -1.0,
+                    side * (0.2 + 0.5 * rng(&mut state).abs()),
+                );
+                leg[i] = leg[i - 1] + d.normalize() * (0.1 + 0.1 * rng(&mut state).abs());
+            }
+            let leg = &leg[..n];
+            let len: f32 = leg.windows(2).map(|w| (w[1] - w[0]).length()).sum();
+            for _ in 0..10 {
+                let target = leg[0]
+                    + Vec3::new(rng(&mut state), rng(&mut state) - 0.5, rng(&mut state)) * len;
+                let (mut a, mut b) = ([Quat::IDENTITY; 5], [Quat::IDENTITY; 5]);
+                let fast = solve_chain(leg, target, &mut a[..n - 1]);
+                let plain = reference(leg, target, &mut b[..n - 1]);
+                total += 1;
+                let same = fast.clamped == plain.clamped
+                    && (fast.tip - plain.tip).length() < 1e-5 * len
+                    && a.iter().zip(&b).all(|(p, q)| {
+                        // Compared by what they do to the axes
+                        // (`angle_between` is acos-limited near 0), to
+                        // 1e-4 rad: near full stretch the reach hardly
+                        // changes with the bend, so float noise on the
+                        // distance moves the bend by more than that.
+                        [Vec3::X, Vec3::Y, Vec3::Z]
+                            .iter()
+                            .all(|&e| (*p * e - *q * e).length() < 1e-4)
+                    });
+                if !same {
+                    differ += 1;
+                    eprintln!("{leg:?} {target}: {fast:?} {a:?} vs {plain:?} {b:?}");
+                }
+            }
+        }
+        eprintln!("{differ} of {total} differ");
+        assert_eq!(differ, 0);
     }
 }

@@ -400,6 +400,7 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
                     foot: flat(foot),
                     ahead,
                     hang: flight_hang(&ch.animated_space, leg, b.foot),
+                    look_ahead: 1.0 - smoothstep(0.5, 0.9, s),
                 };
                 // The margin fades out at both ends, where the animator's
                 // foot meets the ground.
@@ -483,7 +484,8 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
             length: length * MAX_EXTENSION,
         };
         // Any leg that cannot reach pulls the body down (SPEC 4.5).
-        lowering = lowering.max(hip_lowering(&reach, up, loco.params.max_ik_adjustment));
+        let cap = loco.params.max_ik_adjustment;
+        lowering = lowering.max(hip_lowering(&reach, up, cap));
     }
     // The whole body goes down at once when a leg needs it, and comes
     // back up smoothly (never a pop upwards when a foot lets go).
@@ -591,6 +593,11 @@ fn foot_turn(loco: &Locomotion, view: &LegView, heading: Vec3, up_world: Vec3) -
             .normalize(),
         _ => turn_to(&view.footprint),
     }
+}
+
+fn smoothstep(a: f32, b: f32, x: f32) -> f32 {
+    let t = ((x - a) / (b - a)).clamp(0.0, 1.0);
+    t * t * (3.0 - 2.0 * t)
 }
 
 /// How far the animated foot's lowest point (heel or toe tip) hangs

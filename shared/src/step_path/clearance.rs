@@ -24,6 +24,10 @@ pub struct FootInFlight {
     /// How far the foot's lowest point (heel or toe) hangs below the base
     /// along up (≥ 0).
     pub hang: f32,
+    /// How much the ground ahead of the toe counts, 0..1: the caller fades
+    /// it out as the foot comes in to land, where it stops short of what
+    /// lies ahead and must meet its footprint exactly.
+    pub look_ahead: f32,
 }
 
 /// Fractions of the foot length at which the ground is probed, from the
@@ -61,7 +65,12 @@ pub fn clearance(
         // Ahead of the toe the ground may be higher by its distance.
         let slack = (x - 1.1).max(0.0) * length;
         let rise = hit.point.dot(up) + margin - slack - lowest;
-        need = need.max(rise);
+        let weight = if x > 1.0 {
+            foot.look_ahead.clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
+        need = need.max(rise * weight);
     }
     need
 }
@@ -77,6 +86,7 @@ mod tests {
             foot: Vec3::new(0.0, 0.0, 0.25),
             ahead: Vec3::Z,
             hang: 0.0,
+            look_ahead: 1.0,
         }
     }
 
@@ -104,6 +114,10 @@ mod tests {
         // of slack: 0.3 + 0.02 − 0.125 − 0.05.
         let need = clearance(&g, &foot_at(0.65, 0.05), Vec3::Y, 0.02, 1.0);
         assert!((need - 0.145).abs() < 1e-4, "{need}");
+        // Coming in to land, what lies ahead no longer counts.
+        let mut landing = foot_at(0.65, 0.05);
+        landing.look_ahead = 0.0;
+        assert_eq!(clearance(&g, &landing, Vec3::Y, 0.02, 1.0), 0.0);
         // Far away: nothing.
         let need = clearance(&g, &foot_at(-1.0, 0.05), Vec3::Y, 0.02, 1.0);
         assert_eq!(need, 0.0);
