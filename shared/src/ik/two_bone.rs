@@ -83,8 +83,21 @@ pub fn solve_two_bone(leg: &TwoBone, target: Vec3, pole: Vec3) -> TwoBoneSolutio
     let dir_ac = ac.normalize_or(ab / l1);
     let anim = ac.cross(ab);
     let full = (ac.length() * l1 * STRAIGHT.sin()).max(1e-12);
-    let w = (1.0 - anim.length() / full).clamp(0.0, 1.0);
-    let mut n = anim + ac.cross(pole - a).normalize_or_zero() * (full * w);
+    let towards = ac.cross(pole - a).normalize_or_zero();
+    // A knee bent to the far side of the pole (a hyper-extended knee, as
+    // clips often have for a frame or two around full stretch) is a
+    // straight leg too: the solve bends it the way the pole says, never
+    // backwards.
+    let w = if anim.dot(towards) < 0.0 {
+        1.0
+    } else {
+        (1.0 - anim.length() / full).clamp(0.0, 1.0)
+    };
+    let mut n = if w >= 1.0 {
+        towards * full
+    } else {
+        anim + towards * (full * w)
+    };
     n -= dir_ac * n.dot(dir_ac);
     let n = n
         .try_normalize()

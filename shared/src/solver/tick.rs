@@ -320,6 +320,19 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
             view.footprint = ground_footprint(ground, start, foot, up, start, &gp).0;
             view.next = view.footprint;
             view.previous = view.footprint;
+            if phase_of(t, &b) == LegPhase::Flight {
+                // Starting mid-step: the step goes on to the predicted
+                // footprint, from where it must have left for the path to
+                // pass through the animated foot now.
+                view.next = predict((1.0 - t) * ch.cycle_duration, view.footprint.heel);
+                let f = trajectory(loco, &ch.weights, l, t).z;
+                if f < 0.9 {
+                    let here = view.footprint.heel;
+                    let from = (here - view.next.heel * f) / (1.0 - f);
+                    view.previous = ground_footprint(ground, from, foot, up, here, &gp).0;
+                    view.footprint = view.previous;
+                }
+            }
         } else {
             let crossed =
                 |x: f32| cyclic_forward(before, x) < cyclic_forward(before, t) && before != t;
