@@ -17,7 +17,7 @@ use crate::{
     analysis::ClipKind,
     blend::Motion as BlendMotionInput,
     body::{ground_normal, hug_rotation, lean_rotation},
-    footstep::{ground_footprint, predict_footprint, GroundingParams, Motion},
+    footstep::{ground_footprint, predict_footprint, Grounding, GroundingParams, Motion},
     ik::{
         cap_displacement, cap_rotation, hip_lowering, solve_chain, solve_two_bone, Reach, TwoBone,
     },
@@ -308,11 +308,12 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
         let leg = &loco.rig.legs[l];
         let view = &mut ch.legs[l];
         let before = view.cycle;
-        let predict = |dt_ahead: f32, from: Vec3| {
+        let predict_how = |dt_ahead: f32, from: Vec3| {
             let p = predict_footprint(&motion, b.stance_offset, dt_ahead);
             let foot = p.orientation * b.foot;
-            ground_footprint(ground, p.position, foot, up, from, &gp).0
+            ground_footprint(ground, p.position, foot, up, from, &gp)
         };
+        let predict = |dt_ahead: f32, from: Vec3| predict_how(dt_ahead, from).0;
         if !ch.started {
             // Start where the animation has the foot, on the ground.
             let start = root.transform_point3(animated_base(&ch.animated_space, leg, b.foot));
@@ -377,7 +378,15 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
             };
             if matches!(phase, LegPhase::Lifting | LegPhase::Flight) {
                 let ahead = (1.0 - t) * ch.cycle_duration;
-                view.next = predict(ahead, view.footprint.heel);
+                let (wanted, how) = predict_how(ahead, view.footprint.heel);
+                // In the air, a prediction that only found ground by
+                // falling back towards the foot (the predicted spot is a
+                // wall or a hole this tick) does not replace a target the
+                // foot is already heading for: grounding can flip between
+                // two ticks, and the foot would jump with it.
+                if phase == LegPhase::Lifting || how != Grounding::FellBack {
+                    view.next = wanted;
+                }
             }
             if b.cycling && crossed(b.strike) && !view.parked {
                 view.footprint = view.next;
