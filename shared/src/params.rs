@@ -32,10 +32,13 @@ pub struct Params {
     pub max_slope_deg: f32,
     /// Time constant of blend-weight smoothing, seconds.
     pub blend_smoothing: f32,
-    /// How much the body's X axis follows the ground under the feet (0–1).
-    pub ground_hug_x: f32,
-    /// How much the body's Z axis follows the ground under the feet (0–1).
-    pub ground_hug_z: f32,
+    /// How much the body's X axis (roll) follows the ground under the feet
+    /// (0–1). Unset: by the number of legs, as SPEC 4.7 recommends (see
+    /// [`Params::ground_hug_for`]).
+    pub ground_hug_x: Option<f32>,
+    /// How much the body's Z axis (pitch) follows the ground under the
+    /// feet (0–1). Unset: by the number of legs.
+    pub ground_hug_z: Option<f32>,
     /// Lean into climbs (0–1) and how quickly it reacts.
     pub climb_tilt: f32,
     pub climb_tilt_sensitivity: f32,
@@ -56,8 +59,8 @@ impl Default for Params {
             max_step_height: 1.0,
             max_slope_deg: 60.0,
             blend_smoothing: 0.2,
-            ground_hug_x: 0.0,
-            ground_hug_z: 0.0,
+            ground_hug_x: None,
+            ground_hug_z: None,
             climb_tilt: 0.5,
             climb_tilt_sensitivity: 0.0,
             accelerate_tilt: 0.02,
@@ -103,8 +106,8 @@ impl Params {
             ("max_step_height", self.max_step_height, 0.0, f32::MAX),
             ("max_slope_deg", self.max_slope_deg, 0.0, 90.0),
             ("blend_smoothing", self.blend_smoothing, 0.0, f32::MAX),
-            ("ground_hug_x", self.ground_hug_x, 0.0, 1.0),
-            ("ground_hug_z", self.ground_hug_z, 0.0, 1.0),
+            ("ground_hug_x", self.ground_hug_x.unwrap_or(0.0), 0.0, 1.0),
+            ("ground_hug_z", self.ground_hug_z.unwrap_or(0.0), 0.0, 1.0),
             ("climb_tilt", self.climb_tilt, 0.0, 1.0),
             (
                 "climb_tilt_sensitivity",
@@ -138,6 +141,21 @@ impl Params {
     /// These parameters for a model whose legs are `leg_length` long:
     /// distances and accelerations scale with it; angles, times and
     /// fractions do not.
+    /// Ground hugging (X, Z) for a character with `legs` legs: what is
+    /// set, else SPEC 4.7's recommendation: none for one or two legs, Z
+    /// (pitch) for three to five, both for six or more.
+    pub fn ground_hug_for(&self, legs: usize) -> (f32, f32) {
+        let (x, z) = match legs {
+            0..=2 => (0.0, 0.0),
+            3..=5 => (0.0, 1.0),
+            _ => (1.0, 1.0),
+        };
+        (
+            self.ground_hug_x.unwrap_or(x),
+            self.ground_hug_z.unwrap_or(z),
+        )
+    }
+
     pub fn scaled_for(&self, leg_length: f32) -> Self {
         let k = if leg_length.is_finite() && leg_length > 0.0 {
             leg_length / REFERENCE_LEG_LENGTH
@@ -170,7 +188,17 @@ mod tests {
         assert_eq!(p.max_step_height, 1.0);
         assert_eq!(p.max_slope_deg, 60.0);
         assert_eq!(p.blend_smoothing, 0.2);
-        assert_eq!((p.ground_hug_x, p.ground_hug_z), (0.0, 0.0));
+        assert_eq!((p.ground_hug_x, p.ground_hug_z), (None, None));
+        // SPEC 4.7: bipeds upright, four legs pitch with the ground,
+        // spiders and crabs both; what a user sets wins.
+        assert_eq!(p.ground_hug_for(2), (0.0, 0.0));
+        assert_eq!(p.ground_hug_for(4), (0.0, 1.0));
+        assert_eq!(p.ground_hug_for(8), (1.0, 1.0));
+        let set = Params {
+            ground_hug_z: Some(0.25),
+            ..Params::default()
+        };
+        assert_eq!(set.ground_hug_for(4), (0.0, 0.25));
         assert_eq!((p.climb_tilt, p.climb_tilt_sensitivity), (0.5, 0.0));
         assert_eq!(
             (p.accelerate_tilt, p.accelerate_tilt_sensitivity),
@@ -182,7 +210,8 @@ mod tests {
     #[test]
     fn json_fills_what_it_names() {
         let p = Params::from_json(r#"{"ground_hug_z": 1.0, "max_step_height": 0.4}"#).unwrap();
-        assert_eq!(p.ground_hug_z, 1.0);
+        assert_eq!(p.ground_hug_z, Some(1.0));
+        assert_eq!(p.ground_hug_x, None);
         assert_eq!(p.max_step_height, 0.4);
         assert_eq!(p.max_slope_deg, 60.0);
         assert!(Params::from_json(r#"{"max_step_hieght": 0.4}"#)

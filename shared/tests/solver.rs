@@ -192,7 +192,7 @@ fn quadruped_and_hexapod_keep_planted_feet_still() {
 fn a_quadruped_hugging_the_ground_pitches_with_the_slope() {
     let slope = footfall::terrain::shapes::slope(15.0, 6.0, 40.0).unwrap();
     let params = Params {
-        ground_hug_z: 1.0,
+        ground_hug_z: Some(1.0),
         ..Params::default()
     };
     let s = walk_with("quadruped", &params, 1.0, 6.0, &slope);
@@ -210,7 +210,16 @@ fn a_quadruped_hugging_the_ground_pitches_with_the_slope() {
         s.deepest
     );
     // Without hugging the body stays upright apart from the climb lean.
-    let upright = walk("quadruped", 1.0, 6.0, &slope);
+    let upright = walk_with(
+        "quadruped",
+        &Params {
+            ground_hug_z: Some(0.0),
+            ..Params::default()
+        },
+        1.0,
+        6.0,
+        &slope,
+    );
     let lean = upright.body_up.angle_between(Vec3::Y).to_degrees();
     let expect = 0.5 * 15f32.to_radians().tan().atan().to_degrees();
     assert!(

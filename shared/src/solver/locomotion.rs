@@ -16,7 +16,8 @@ use std::sync::Arc;
 pub struct Locomotion {
     pub model: Arc<Model>,
     pub rig: Rig,
-    /// Parameters already scaled to the model's leg length.
+    /// Parameters already scaled to the model's leg length, with the ground
+    /// hugging resolved for its number of legs.
     pub params: Params,
     pub motions: MotionSet,
     /// Per motion of `motions`, its analysis as played (reversed for the
@@ -76,7 +77,10 @@ impl Locomotion {
             .collect();
         let leg_length = rest_leg_length(&model, &rig);
         let knee_directions = knee_directions(&model, &rig, &analyses);
-        let params = params.scaled_for(leg_length);
+        let mut params = params.scaled_for(leg_length);
+        let (hug_x, hug_z) = params.ground_hug_for(rig.legs.len());
+        params.ground_hug_x = Some(hug_x);
+        params.ground_hug_z = Some(hug_z);
         let rules = CycleRules {
             max_step_duration: params.max_step_duration,
             max_step_rotation_deg: params.max_step_rotation_deg,

@@ -440,7 +440,8 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
     }
     let normal = ground_normal(&ch.feet, up);
     let p = &loco.params;
-    let hug = hug_rotation(orientation, normal, p.ground_hug_x, p.ground_hug_z);
+    let (hug_x, hug_z) = (p.ground_hug_x.unwrap_or(0.0), p.ground_hug_z.unwrap_or(0.0));
+    let hug = hug_rotation(orientation, normal, hug_x, hug_z);
     let climb = climb_slope(&ch.feet, up, flat_v);
     // A game may change velocity in one tick; lean no further than the
     // largest acceleration the cycles are built to follow.
@@ -457,8 +458,8 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
         &ch.lean,
         p.accelerate_tilt,
         p.climb_tilt,
-        p.ground_hug_x,
-        p.ground_hug_z,
+        hug_x,
+        hug_z,
     );
     let body = (lean * hug * orientation).normalize();
     let root = Affine3A::from_rotation_translation(body, origin);
