@@ -30,7 +30,6 @@ const NOT_YET: &[(&str, &str)] = &[
     ("hexapod", "strafe"),
     ("hexapod", "stairs_up"),
     ("hexapod", "stairs_down"),
-    ("hexapod", "crates"),
 ];
 
 fn setup(name: &str) -> Locomotion {

@@ -422,6 +422,7 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
                     foot: flat(foot),
                     ahead,
                     hang: flight_hang(&ch.animated_space, leg, b.foot),
+                    min_reach_ahead: 0.25 * loco.leg_length,
                     look_ahead: 1.0 - smoothstep(0.5, 0.9, s),
                 };
                 // The margin fades out at both ends, where the animator's

@@ -24,6 +24,10 @@ pub struct FootInFlight {
     /// How far the foot's lowest point (heel or toe) hangs below the base
     /// along up (≥ 0).
     pub hang: f32,
+    /// The least distance the probes ahead of the toe look (a point foot
+    /// has no length to measure by; the caller passes a fraction of the
+    /// leg length).
+    pub min_reach_ahead: f32,
     /// How much the ground ahead of the toe counts, 0..1: the caller fades
     /// it out as the foot comes in to land, where it stops short of what
     /// lies ahead and must meet its footprint exactly.
@@ -46,24 +50,29 @@ pub fn clearance(
     reach: f32,
 ) -> f32 {
     let length = foot.foot.length();
-    if !(length > 0.0 && reach > 0.0 && foot.base.is_finite() && up.is_finite()) {
+    if !(length.max(foot.min_reach_ahead) > 0.0
+        && reach > 0.0
+        && foot.base.is_finite()
+        && up.is_finite())
+    {
         return 0.0;
     }
-    let along = foot.foot / length;
+    let along = foot.foot.normalize_or(foot.ahead);
     let lowest = foot.base.dot(up) - foot.hang.max(0.0);
     let mut need = 0.0f32;
     for x in PROBES {
+        let unit = length.max(foot.min_reach_ahead);
         let at = if x <= 1.0 {
             foot.base + along * (x * length)
         } else {
-            foot.base + foot.foot + foot.ahead * ((x - 1.0) * length)
+            foot.base + foot.foot + foot.ahead * ((x - 1.0) * unit)
         };
         let ray = Ray::new(at + up * reach, -up, 2.0 * reach);
         let Some(hit) = ground.raycast(&ray) else {
             continue;
         };
         // Ahead of the toe the ground may be higher by its distance.
-        let slack = (x - 1.1).max(0.0) * length;
+        let slack = (x - 1.1).max(0.0) * unit;
         let rise = hit.point.dot(up) + margin - slack - lowest;
         let weight = if x > 1.0 {
             foot.look_ahead.clamp(0.0, 1.0)
@@ -86,6 +95,7 @@ mod tests {
             foot: Vec3::new(0.0, 0.0, 0.25),
             ahead: Vec3::Z,
             hang: 0.0,
+            min_reach_ahead: 0.0,
             look_ahead: 1.0,
         }
     }
