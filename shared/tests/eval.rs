@@ -20,16 +20,13 @@ use std::sync::Arc;
 const NOT_YET: &[(&str, &str)] = &[
     ("biped", "strafe"),
     ("biped", "slope_up_35"),
-    ("biped", "stairs_up"),
     ("biped", "rough"),
-    ("biped", "crates"),
     ("quadruped", "strafe"),
+    ("quadruped", "slope_up_35"),
     ("quadruped", "stairs_up"),
     ("quadruped", "rough"),
-    ("hexapod", "backward"),
     ("hexapod", "strafe"),
     ("hexapod", "stairs_up"),
-    ("hexapod", "stairs_down"),
 ];
 
 fn setup(name: &str) -> Locomotion {

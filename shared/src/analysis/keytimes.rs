@@ -138,6 +138,15 @@ fn linear_end(base: &[Vec3], stance: usize, dir: isize, spread: usize, tolerance
     n as usize
 }
 
+/// Offset in samples from `stance` (forwards or backwards) of the last
+/// sample before the height first passes `threshold`.
+fn crossing(h: &[f32], stance: usize, dir: isize, threshold: f32) -> f32 {
+    let n = h.len();
+    (1..n)
+        .find(|&k| at(h, stance as isize + dir * k as isize) > threshold)
+        .map_or(0.0, |k| (k - 1) as f32)
+}
+
 /// One marker's height curve with its lowest height: a marker that never
 /// comes near the ground (a heel in a tiptoe run) takes no part.
 struct Marker<'a> {
@@ -255,10 +264,31 @@ pub fn key_times(
         let threshold = level + (options.lift_height * range).max(4.0 * m.noise);
         let f = bend_search(m.h, stance, 1, spread, range, threshold);
         let b = bend_search(m.h, stance, -1, spread, range, threshold);
+        let env = |k: &str, d: f32| -> f32 {
+            std::env::var(k)
+                .ok()
+                .and_then(|v| v.parse().ok())
+                .unwrap_or(d)
+        };
+        let ct = env("FF_CT", 0.0);
+        let fl = env("FF_FL", 0.0);
+        let rest_eps = env("FF_REST", 0.01);
+        let ratio = env("FF_RATIO", 0.5);
+        let base_level = if fl > 0.0 { level.max(0.0) } else { level };
+        let contact = base_level + (ct * range).max(4.0 * m.noise);
+        let rest = base_level + (rest_eps * range).max(4.0 * m.noise);
         match (f, b) {
             (Some(f), Some(b)) => {
-                fwd.push(f);
-                back.push(b);
+                if ct > 0.0 {
+                    let cf = crossing(m.h, stance, 1, contact);
+                    let cb = crossing(m.h, stance, -1, contact);
+                    let _ = rest;
+                    fwd.push(if f < ratio * cf { cf } else { f });
+                    back.push(if b < ratio * cb { cb } else { b });
+                } else {
+                    fwd.push(f);
+                    back.push(b);
+                }
             }
             _ => return Err(KeyTimeError::NeverLifts),
         }

@@ -26,6 +26,9 @@ pub struct Locomotion {
     pub rules: CycleRules,
     /// Mean leg length along the chains at the rest pose.
     pub leg_length: f32,
+    /// Mean height of the hip joints over the ground in the rest pose
+    /// (character space): where the body leans about.
+    pub hip_height: f32,
     /// Per leg, which way its knee (the chain's second joint) stands off
     /// the hip → tip line as animated (character space, unit): the pole
     /// for a frame in which the leg is straight.
@@ -77,6 +80,7 @@ impl Locomotion {
             .collect();
         let leg_length = rest_leg_length(&model, &rig);
         let knee_directions = knee_directions(&model, &rig, &analyses);
+        let hip_height = rest_hip_height(&model, &rig);
         let mut params = params.scaled_for(leg_length);
         let (hug_x, hug_z) = params.ground_hug_for(rig.legs.len());
         params.ground_hug_x = Some(hug_x);
@@ -95,6 +99,7 @@ impl Locomotion {
             rules,
             leg_length,
             knee_directions,
+            hip_height,
         })
     }
 }
@@ -153,4 +158,17 @@ fn knee_directions(model: &Model, rig: &Rig, analyses: &[ClipAnalysis]) -> Vec<g
         }
     }
     sums.into_iter().map(|s| s.normalize_or(Vec3::Z)).collect()
+}
+
+fn rest_hip_height(model: &Model, rig: &Rig) -> f32 {
+    let sk = &model.skeleton;
+    let mut ms = crate::ModelSpace::new(sk);
+    ms.compute(sk, &sk.rest_pose());
+    let n = rig.legs.len().max(1) as f32;
+    let sum: f32 = rig
+        .legs
+        .iter()
+        .map(|l| ms.get(l.hip as usize).translation.y - rig.ground_height)
+        .sum();
+    (sum / n).max(0.0)
 }

@@ -91,6 +91,11 @@ pub struct Character {
     pub(super) lean: crate::body::Lean,
     /// Per leg: parked, but its needed step has grown (SPEC 4.6).
     pub(super) wants_step: Vec<bool>,
+    /// Per leg: the cycle time its current step left the ground (the
+    /// liftoff, or later for a step begun when un-parking mid-swing).
+    pub(super) step_start: Vec<f32>,
+    /// Per leg: some weight was on a cycle last tick.
+    pub(super) cycling: Vec<bool>,
     pub(super) last_velocity: Vec3,
     /// Hip lowering of the last tick (SPEC 4.5), along -up.
     pub(super) lowering: f32,
@@ -170,6 +175,8 @@ impl Character {
             ankle_goal: vec![Vec3::ZERO; loco.rig.legs.len()],
             lean: crate::body::Lean::default(),
             wants_step: vec![false; loco.rig.legs.len()],
+            step_start: vec![0.0; loco.rig.legs.len()],
+            cycling: vec![false; loco.rig.legs.len()],
             last_velocity: Vec3::ZERO,
             lowering: 0.0,
             started: false,

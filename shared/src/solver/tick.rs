@@ -33,6 +33,12 @@ const MAX_DT: f32 = 0.25;
 /// A parked leg steps anyway when its footprint would turn more than this
 /// (radians): turning on the spot needs steps even when they are short.
 const PARK_MAX_TURN: f32 = 0.26;
+/// Footprints must spread this far (RMS, leg lengths) along the travel for
+/// their slope to count in full for the climb lean.
+const CLIMB_SPREAD: f32 = 0.2;
+/// A parked leg may start a late step only with at least this much of its
+/// cycle left before strike.
+const LATE_STEP_MIN: f32 = 0.15;
 /// Least clearance of a foot in flight over the ground, in leg lengths.
 const FLIGHT_MARGIN: f32 = 0.01;
 /// Time constant (s) with which lowered hips come back up.
@@ -321,7 +327,12 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
             view.footprint = ground_footprint(ground, start, foot, up, start, &gp).0;
             view.next = view.footprint;
             view.previous = view.footprint;
-            if phase_of(t, &b) == LegPhase::Flight {
+            // Created standing (or nearly): every foot is parked where it
+            // stands (SPEC 4.6), so the first step starts with the leg
+            // that needs it, not wherever the clock happens to be.
+            let standing = flat_v.length() * ch.cycle_duration < loco.params.min_step_distance;
+            view.parked = standing;
+            if !standing && phase_of(t, &b) == LegPhase::Flight {
                 // Starting mid-step: the step goes on to the predicted
                 // footprint, from where it must have left for the path to
                 // pass through the animated foot now.
@@ -335,8 +346,15 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
                 }
             }
         } else {
-            let crossed =
-                |x: f32| cyclic_forward(before, x) < cyclic_forward(before, t) && before != t;
+            // When the clock restarts it jumps to the lift of the leg
+            // that needs a step; the legs that stay parked pass none of
+            // their key times in that jump.
+            // Nor does a leg whose cycle has only just begun (its stance
+            // time appears with the first weight on a cycle).
+            let jumped = (restarting && !ch.wants_step[l]) || !ch.cycling[l];
+            let crossed = |x: f32| {
+                !jumped && cyclic_forward(before, x) < cyclic_forward(before, t) && before != t
+            };
             // Park (SPEC 4.6): at the moment the foot would lift, stay put
             // if the step it would take is too small to be worth it. A
             // parked leg that needs a step again restarts the clock and
@@ -363,6 +381,18 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
                 ch.wants_step[l] = false;
             } else if view.parked {
                 ch.wants_step[l] = needs_step(&view.footprint, t);
+                // A parked leg that needs a step while the others walk
+                // takes it now if its clock is still early enough in the
+                // swing, instead of being dragged until its next lift:
+                // the step starts from the footprint, over the rest of
+                // the swing.
+                let swing = matches!(phase_of(t, &b), LegPhase::Lifting | LegPhase::Flight);
+                if ch.wants_step[l] && swing && cyclic_forward(t, b.strike) > LATE_STEP_MIN {
+                    view.parked = false;
+                    ch.wants_step[l] = false;
+                    view.previous = view.footprint;
+                    ch.step_start[l] = t.max(b.liftoff);
+                }
             }
             if !b.cycling {
                 view.parked = false;
@@ -370,6 +400,7 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
             }
             if b.cycling && crossed(b.liftoff) {
                 view.previous = view.footprint;
+                ch.step_start[l] = b.liftoff;
             }
             let phase = if view.parked {
                 LegPhase::Planted
@@ -397,12 +428,17 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
         } else {
             phase_of(t, &b)
         };
+        ch.cycling[l] = b.cycling;
         view.cycle = t;
         view.phase = phase;
         view.progress = 0.0;
         view.base_target = match phase {
             LegPhase::Flight => {
-                let s = ((t - b.liftoff) / (b.strike - b.liftoff).max(1e-4)).clamp(0.0, 1.0);
+                // A step begun late (un-parked mid-swing) runs the whole
+                // step shape over what is left of the swing.
+                let start = ch.step_start[l].clamp(b.liftoff, b.strike);
+                let s = ((t - start) / (b.strike - start).max(1e-4)).clamp(0.0, 1.0);
+                let t_shape = b.liftoff + s * (b.strike - b.liftoff);
                 view.progress = s;
                 let ends = FlightEnds {
                     from: view.previous.heel,
@@ -410,7 +446,7 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
                     to: view.next.heel,
                     to_normal: view.next.normal,
                 };
-                let on_path = flight_point(&ends, up, trajectory(loco, &ch.weights, l, t), s);
+                let on_path = flight_point(&ends, up, trajectory(loco, &ch.weights, l, t_shape), s);
                 // Raise it where the ground under and ahead of the foot
                 // is higher than the path (SPEC 4.3's "better").
                 let along = view.next.heel - view.previous.heel;
@@ -443,7 +479,7 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
     let p = &loco.params;
     let (hug_x, hug_z) = (p.ground_hug_x.unwrap_or(0.0), p.ground_hug_z.unwrap_or(0.0));
     let hug = hug_rotation(orientation, normal, hug_x, hug_z);
-    let climb = climb_slope(&ch.feet, up, flat_v);
+    let climb = climb_slope(&ch.feet, up, flat_v, CLIMB_SPREAD * loco.leg_length);
     // A game may change velocity in one tick; lean no further than the
     // largest acceleration the cycles are built to follow.
     let lean_accel = lean_accel_of(accel, loco);
@@ -462,7 +498,13 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
         hug_x,
         hug_z,
     );
-    let body = (lean * hug * orientation).normalize();
+    let hugged = (hug * orientation).normalize();
+    let body = (lean * hugged).normalize();
+    // Hugging turns the body about the ground under it; leaning tilts it
+    // about the hips (a walker leans into a climb from the pelvis, it does
+    // not swing its hips forward over the ground point).
+    let pelvis = Vec3::Y * loco.hip_height;
+    let origin = origin + hugged * pelvis - body * pelvis;
     let root = Affine3A::from_rotation_translation(body, origin);
 
     // 6–7. Targets for the ankles, hip lowering, IK.
@@ -549,7 +591,7 @@ fn lean_accel_of(accel: Vec3, loco: &Locomotion) -> Vec3 {
 /// fitted through the footprints (least squares of height against
 /// distance along travel); 0 when standing or when the feet do not spread
 /// along the travel direction.
-fn climb_slope(feet: &[Vec3], up: Vec3, velocity: Vec3) -> f32 {
+fn climb_slope(feet: &[Vec3], up: Vec3, velocity: Vec3, min_spread: f32) -> f32 {
     let dir = velocity.normalize_or_zero();
     if dir == Vec3::ZERO || feet.len() < 2 {
         return 0.0;
@@ -564,11 +606,15 @@ fn climb_slope(feet: &[Vec3], up: Vec3, velocity: Vec3) -> f32 {
         sxy += x * y;
         sxx += x * x;
     }
-    if sxx < 1e-8 {
-        0.0
-    } else {
-        (sxy / sxx).clamp(-10.0, 10.0)
+    // Feet side by side say nothing about the slope along the travel:
+    // trust the fit only as far as the feet spread along it (a fit over
+    // two nearly level footprints a hair apart would be any slope at all).
+    let spread = (sxx / n).sqrt();
+    if spread < 1e-6 {
+        return 0.0;
     }
+    let trust = (spread / min_spread.max(1e-6)).min(1.0);
+    (sxy / sxx).clamp(-10.0, 10.0) * trust
 }
 
 /// The animated foot base (SPEC 2.6) in character space: the heel while
