@@ -18,14 +18,11 @@ use footfall::{
 use std::sync::Arc;
 
 const NOT_YET: &[(&str, &str)] = &[
-    ("biped", "strafe"),
     ("biped", "slope_up_35"),
     ("biped", "rough"),
-    ("quadruped", "strafe"),
     ("quadruped", "slope_up_35"),
     ("quadruped", "stairs_up"),
     ("quadruped", "rough"),
-    ("hexapod", "strafe"),
     ("hexapod", "stairs_up"),
 ];
 

@@ -283,8 +283,12 @@ pub fn key_times(
                     let cf = crossing(m.h, stance, 1, contact);
                     let cb = crossing(m.h, stance, -1, contact);
                     let _ = rest;
-                    fwd.push(if f < ratio * cf { cf } else { f });
-                    back.push(if b < ratio * cb { cb } else { b });
+                    if std::env::var("FF_DBG").is_ok() {
+                        eprintln!("f {f:.1} cf {cf:.1} b {b:.1} cb {cb:.1} spread {spread} n {n}");
+                    }
+                    let sp = spread as f32;
+                    fwd.push(if f < ratio * cf && cf - f > sp { cf } else { f });
+                    back.push(if b < ratio * cb && cb - b > sp { cb } else { b });
                 } else {
                     fwd.push(f);
                     back.push(b);

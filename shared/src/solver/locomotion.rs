@@ -10,6 +10,10 @@ use crate::{
 };
 use std::sync::Arc;
 
+/// Sideways stride per cycle (leg lengths) a character may take without a
+/// clip that steps sideways.
+pub const LATERAL_STRIDE: f32 = 0.6;
+
 /// Shared setup of one character asset (wrap in an `Arc` and hand it to
 /// every character that uses the asset).
 #[derive(Clone, Debug)]
@@ -26,6 +30,9 @@ pub struct Locomotion {
     pub rules: CycleRules,
     /// Mean leg length along the chains at the rest pose.
     pub leg_length: f32,
+    /// How far a foot may step sideways per cycle: the widest sideways
+    /// stride of any cycle, and at least [`LATERAL_STRIDE`] leg lengths.
+    pub lateral_stride: f32,
     /// Mean height of the hip joints over the ground in the rest pose
     /// (character space): where the body leans about.
     pub hip_height: f32,
@@ -81,6 +88,12 @@ impl Locomotion {
         let leg_length = rest_leg_length(&model, &rig);
         let knee_directions = knee_directions(&model, &rig, &analyses);
         let hip_height = rest_hip_height(&model, &rig);
+        let lateral_stride = motions
+            .motions()
+            .iter()
+            .filter(|m| m.kind == ClipKind::Cycle)
+            .map(|m| m.velocity.x.abs() * m.duration_s)
+            .fold(LATERAL_STRIDE * leg_length, f32::max);
         let mut params = params.scaled_for(leg_length);
         let (hug_x, hug_z) = params.ground_hug_for(rig.legs.len());
         params.ground_hug_x = Some(hug_x);
@@ -100,6 +113,7 @@ impl Locomotion {
             leg_length,
             knee_directions,
             hip_height,
+            lateral_stride,
         })
     }
 }

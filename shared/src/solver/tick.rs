@@ -33,6 +33,9 @@ const MAX_DT: f32 = 0.25;
 /// A parked leg steps anyway when its footprint would turn more than this
 /// (radians): turning on the spot needs steps even when they are short.
 const PARK_MAX_TURN: f32 = 0.26;
+/// Fastest cadence the sideways rule may ask for, as a fraction of the
+/// native cycle duration.
+const MIN_CYCLE_FRACTION: f32 = 0.4;
 /// Footprints must spread this far (RMS, leg lengths) along the travel for
 /// their slope to count in full for the climb lean.
 const CLIMB_SPREAD: f32 = 0.2;
@@ -199,6 +202,16 @@ fn weights_and_duration(loco: &Locomotion, ch: &mut Character, f: &Frame) {
     let native = loco.motions.native_cycle(&ch.weights);
     let motion_in = BlendMotionInput::from_vectors(f.flat_v, f.up * f.angular, f.accel);
     ch.cycle_duration = loco.rules.cycle_duration(native, motion_in);
+    // Sideways the legs cannot stride as far as forwards: moving across
+    // the cycles' directions (strafing with only forward and backward
+    // cycles), the cadence rises so that each foot steps no further
+    // sideways per cycle than the legs reach.
+    let lateral = local_v.x.abs();
+    if lateral > 1e-6 && native.frequency_hz > 0.0 {
+        let limit = loco.lateral_stride / lateral;
+        let floor = MIN_CYCLE_FRACTION / native.frequency_hz;
+        ch.cycle_duration = ch.cycle_duration.min(limit.max(floor));
+    }
 }
 
 /// Step 3: every weighted clip sampled and blended at the clock, into the
