@@ -19,10 +19,8 @@ use std::sync::Arc;
 
 const NOT_YET: &[(&str, &str)] = &[
     ("biped", "slope_up_35"),
-    ("biped", "rough"),
     ("quadruped", "slope_up_35"),
     ("quadruped", "stairs_up"),
-    ("quadruped", "rough"),
     ("hexapod", "stairs_up"),
 ];
 

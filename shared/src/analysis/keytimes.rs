@@ -305,6 +305,22 @@ pub fn key_times(
     let min = |v: &[f32]| v.iter().copied().fold(f32::MAX, f32::min);
     let max = |v: &[f32]| v.iter().copied().fold(0.0, f32::max);
     let lift = to_f(min(&fwd));
+    if std::env::var("FF_DBG2").is_ok() {
+        let get =
+            |k: f32| base[((stance as f32 + k).round() as isize).rem_euclid(n as isize) as usize];
+        let d = |a: f32, b: f32| {
+            let v = get(b) - get(a);
+            Vec3::new(v.x, 0.0, v.z).length() / ((b - a) / nf)
+        };
+        let (lo, st_, la, li) = (-max(&back), -max(&back).min(c2), -min(&back), min(&fwd));
+        let (lof, lofc) = (max(&fwd), max(&fwd).min(c1));
+        eprintln!(
+            "contact {:.1} capped {:.1} planted {:.1} | c1 {c1} c2 {c2} lo {lo} st {st_} la {la} li {li} lof {lof} lofc {lofc}",
+            d(lo, lof),
+            d(st_, lofc),
+            d(la, li)
+        );
+    }
     let liftoff = to_f(max(&fwd).min(c1)).max(lift);
     // Backwards offsets: the larger reaches earlier in the cycle.
     let strike = 1.0 - to_f(max(&back).min(c2));

@@ -18,9 +18,7 @@ use crate::{
     blend::Motion as BlendMotionInput,
     body::{ground_normal, hug_rotation, lean_rotation},
     footstep::{ground_footprint, predict_footprint, Grounding, GroundingParams, Motion},
-    ik::{
-        cap_displacement, cap_rotation, hip_lowering, solve_chain, solve_two_bone, Reach, TwoBone,
-    },
+    ik::{cap_displacement, hip_lowering, solve_chain, solve_two_bone, Reach, TwoBone},
     math::{cyclic, cyclic_forward},
     step_path::{clearance, flight_point, sample_trajectory, FlightEnds, FootInFlight},
     terrain::Ground,
@@ -653,22 +651,33 @@ fn animated_base(ms: &crate::ModelSpace, leg: &crate::Leg, foot: Vec3) -> Vec3 {
 /// the stance foot vector turned by it.
 fn foot_turn(loco: &Locomotion, view: &LegView, heading: Vec3, up_world: Vec3) -> Quat {
     let max_tilt = loco.params.max_foot_rotation_deg.to_radians();
+    // The footprint's frame: forward along its heel → toe line (so both
+    // ends sit on their hits even where the ground curves between them),
+    // up along its normal made perpendicular to that.
+    let frame = |forward: Vec3, up: Vec3| -> Option<glam::Mat3> {
+        let z = forward.try_normalize()?;
+        let y = (up - z * up.dot(z)).try_normalize()?;
+        Some(glam::Mat3::from_cols(y.cross(z), y, z))
+    };
     let turn_to = |fp: &crate::footstep::Footprint| {
-        let n = fp.normal.normalize_or(up_world);
-        let r_n = cap_rotation(
-            Quat::IDENTITY,
-            crate::math::rotation_arc(up_world, n),
-            max_tilt,
-        );
-        let n = r_n * up_world;
-        let flat = |v: Vec3| (v - n * v.dot(n)).normalize_or_zero();
-        let (from, to) = (flat(r_n * heading), flat(fp.toe - fp.heel));
-        let yaw = if from == Vec3::ZERO || to == Vec3::ZERO {
-            Quat::IDENTITY
-        } else {
-            crate::math::rotation_arc(from, to)
+        let flat = |v: Vec3| v - up_world * v.dot(up_world);
+        let (Some(from), Some(to)) = (
+            frame(flat(heading), up_world),
+            frame(fp.toe - fp.heel, fp.normal.normalize_or(up_world)),
+        ) else {
+            return Quat::IDENTITY;
         };
-        yaw * r_n
+        let turn = Quat::from_mat3(&(to * from.transpose())).normalize();
+        // Capped (SPEC 4.4): no more tilt than the max foot rotation; the
+        // heading is always followed.
+        let tilt = (turn * up_world).angle_between(up_world);
+        if tilt <= max_tilt {
+            return turn;
+        }
+        let yaw = frame(flat(fp.toe - fp.heel), up_world).map_or(Quat::IDENTITY, |y| {
+            Quat::from_mat3(&(y * from.transpose())).normalize()
+        });
+        yaw.slerp(turn, max_tilt / tilt).normalize()
     };
     match view.phase {
         LegPhase::Flight => turn_to(&view.previous)
