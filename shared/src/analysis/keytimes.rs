@@ -47,6 +47,10 @@ pub enum KeyTimeError {
 /// Markers must rise at least this many leg lengths for a step.
 const MIN_STEP_HEIGHT: f32 = 0.04;
 
+/// See [`corner_or_exit`]: a bend at less than this fraction of the way
+/// from stance to the band exit is the bottom of a touch-and-go contact.
+const TOUCH_AND_GO: f32 = 0.5;
+
 #[inline]
 fn at(h: &[f32], i: isize) -> f32 {
     let n = h.len() as isize;
@@ -139,12 +143,30 @@ fn linear_end(base: &[Vec3], stance: usize, dir: isize, spread: usize, tolerance
 }
 
 /// Offset in samples from `stance` (forwards or backwards) of the last
-/// sample before the height first passes `threshold`.
-fn crossing(h: &[f32], stance: usize, dir: isize, threshold: f32) -> f32 {
+/// sample before the height first passes `band`: where the marker leaves
+/// its contact band.
+fn band_exit(h: &[f32], stance: usize, dir: isize, band: f32) -> f32 {
     let n = h.len();
     (1..n)
-        .find(|&k| at(h, stance as isize + dir * k as isize) > threshold)
+        .find(|&k| at(h, stance as isize + dir * k as isize) > band)
         .map_or(0.0, |k| (k - 1) as f32)
+}
+
+/// A bend found less than half way from stance to where the marker
+/// leaves its contact band, and more than one bend spread before it, is
+/// not the corner of a lift: the marker has no resting phase there, only
+/// the bottom of a V or U that it passes through (a paw touching down and
+/// pushing off in one motion, a marker that sinks through the floor and
+/// rises again), whose greatest upward bend is its lowest point, which
+/// would put lift and land on the stance sample. Such a marker is down
+/// for as long as it stays in its band. A real corner (a flat that ends
+/// in a rise) lies within a spread of the exit, however near stance.
+fn corner_or_exit(bend: f32, exit: f32, spread: usize) -> f32 {
+    if bend < TOUCH_AND_GO * exit && exit - bend > spread as f32 {
+        exit
+    } else {
+        bend
+    }
 }
 
 /// One marker's height curve with its lowest height: a marker that never
@@ -264,35 +286,18 @@ pub fn key_times(
         let threshold = level + (options.lift_height * range).max(4.0 * m.noise);
         let f = bend_search(m.h, stance, 1, spread, range, threshold);
         let b = bend_search(m.h, stance, -1, spread, range, threshold);
-        let env = |k: &str, d: f32| -> f32 {
-            std::env::var(k)
-                .ok()
-                .and_then(|v| v.parse().ok())
-                .unwrap_or(d)
-        };
-        let ct = env("FF_CT", 0.0);
-        let fl = env("FF_FL", 0.0);
-        let rest_eps = env("FF_REST", 0.01);
-        let ratio = env("FF_RATIO", 0.5);
-        let base_level = if fl > 0.0 { level.max(0.0) } else { level };
-        let contact = base_level + (ct * range).max(4.0 * m.noise);
-        let rest = base_level + (rest_eps * range).max(4.0 * m.noise);
+        // Where the marker leaves (forwards) and enters (backwards) its
+        // contact band: within a tenth of the range of where it stands at
+        // stance, or of the floor if it sinks through it there (real
+        // cycles press feet through the floor; below it a marker is on
+        // the ground whatever its own lowest point).
+        let band = level.max(0.0) + (options.lift_height * range).max(4.0 * m.noise);
+        let out_fwd = band_exit(m.h, stance, 1, band);
+        let out_back = band_exit(m.h, stance, -1, band);
         match (f, b) {
             (Some(f), Some(b)) => {
-                if ct > 0.0 {
-                    let cf = crossing(m.h, stance, 1, contact);
-                    let cb = crossing(m.h, stance, -1, contact);
-                    let _ = rest;
-                    if std::env::var("FF_DBG").is_ok() {
-                        eprintln!("f {f:.1} cf {cf:.1} b {b:.1} cb {cb:.1} spread {spread} n {n}");
-                    }
-                    let sp = spread as f32;
-                    fwd.push(if f < ratio * cf && cf - f > sp { cf } else { f });
-                    back.push(if b < ratio * cb && cb - b > sp { cb } else { b });
-                } else {
-                    fwd.push(f);
-                    back.push(b);
-                }
+                fwd.push(corner_or_exit(f, out_fwd, spread));
+                back.push(corner_or_exit(b, out_back, spread));
             }
             _ => return Err(KeyTimeError::NeverLifts),
         }
@@ -305,22 +310,6 @@ pub fn key_times(
     let min = |v: &[f32]| v.iter().copied().fold(f32::MAX, f32::min);
     let max = |v: &[f32]| v.iter().copied().fold(0.0, f32::max);
     let lift = to_f(min(&fwd));
-    if std::env::var("FF_DBG2").is_ok() {
-        let get =
-            |k: f32| base[((stance as f32 + k).round() as isize).rem_euclid(n as isize) as usize];
-        let d = |a: f32, b: f32| {
-            let v = get(b) - get(a);
-            Vec3::new(v.x, 0.0, v.z).length() / ((b - a) / nf)
-        };
-        let (lo, st_, la, li) = (-max(&back), -max(&back).min(c2), -min(&back), min(&fwd));
-        let (lof, lofc) = (max(&fwd), max(&fwd).min(c1));
-        eprintln!(
-            "contact {:.1} capped {:.1} planted {:.1} | c1 {c1} c2 {c2} lo {lo} st {st_} la {la} li {li} lof {lof} lofc {lofc}",
-            d(lo, lof),
-            d(st_, lofc),
-            d(la, li)
-        );
-    }
     let liftoff = to_f(max(&fwd).min(c1)).max(lift);
     // Backwards offsets: the larger reaches earlier in the cycle.
     let strike = 1.0 - to_f(max(&back).min(c2));

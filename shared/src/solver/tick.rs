@@ -21,7 +21,7 @@ use crate::{
     ik::{cap_displacement, hip_lowering, solve_chain, solve_two_bone, Reach, TwoBone},
     math::{cyclic, cyclic_forward},
     step_path::{clearance, flight_point, sample_trajectory, FlightEnds, FootInFlight},
-    terrain::Ground,
+    terrain::{Ground, Ray},
 };
 use glam::{Affine3A, Quat, Vec3};
 
@@ -31,6 +31,8 @@ const MAX_DT: f32 = 0.25;
 /// A parked leg steps anyway when its footprint would turn more than this
 /// (radians): turning on the spot needs steps even when they are short.
 const PARK_MAX_TURN: f32 = 0.26;
+/// Most the ground guard raises a foot, in leg lengths.
+const GUARD_MAX: f32 = 0.1;
 /// Fastest cadence the sideways rule may ask for, as a fraction of the
 /// native cycle duration.
 const MIN_CYCLE_FRACTION: f32 = 0.4;
@@ -534,6 +536,24 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
         let turn = foot_turn(loco, &ch.legs[l], orientation * ch.leg_foot[l], up);
         let base = animated_base(ms, leg, ch.leg_foot[l]);
         let goal = ch.legs[l].base_target + turn * (orientation * (ankle - base));
+        // Last guard: neither end of the foot below the ground. Clips often
+        // roll the foot about a point behind the toe tip, pushing the tip
+        // through the floor as the heel rises; the foot is raised instead
+        // (by no more than a tenth of a leg: a toe touching a riser is not
+        // lifted onto the step).
+        let heel_a = ms.get(leg.ankle as usize).transform_point3(leg.heel_offset);
+        let toe_a = ms
+            .get(leg.toe as usize)
+            .transform_point3(leg.toe_tip_offset);
+        let mut sink = 0.0f32;
+        for end in [heel_a, toe_a] {
+            let p = goal + turn * (orientation * (end - ankle));
+            let h = gp.max_step_height.max(1e-4);
+            if let Some(hit) = ground.raycast(&Ray::new(p + up * h, -up, 2.0 * h)) {
+                sink = sink.max((hit.point - p).dot(up));
+            }
+        }
+        let goal = goal + up * sink.clamp(0.0, GUARD_MAX * loco.leg_length);
         ch.foot_turn[l] = turn;
         ch.ankle_goal[l] = goal;
         let length: f32 = leg
