@@ -390,6 +390,33 @@ mod tests {
     }
 
     #[test]
+    fn a_touch_and_go_contact_is_planted_while_in_its_band() {
+        // A V-shaped contact with no resting phase, pressed 2 cm through
+        // the floor at its bottom (sample 100), rising to 10 cm 40
+        // samples either side: its greatest bend is its bottom, which must
+        // not become both lift and land. It is in its band (a tenth of the
+        // 12 cm range above the floor) for 10 samples either side.
+        let n = 200;
+        let h: Vec<f32> = (0..n)
+            .map(|i| -0.02 + 0.12 * ((i as f32 - 100.0).abs() / 40.0).min(1.0))
+            .collect();
+        let base: Vec<Vec3> = (0..n)
+            .map(|i| Vec3::new(0.0, 0.0, -(i as f32 - 100.0)))
+            .collect();
+        let k = key_times(
+            &h,
+            &h,
+            &base,
+            100,
+            &scales(0.12),
+            &AnalysisOptions::default(),
+        )
+        .unwrap();
+        assert!((k.lift - 10.0 / 200.0).abs() <= 1.0 / 200.0, "{k:?}");
+        assert!((k.land - 190.0 / 200.0).abs() <= 1.0 / 200.0, "{k:?}");
+    }
+
+    #[test]
     fn flat_foot_never_lifts() {
         let h = vec![0.0; 100];
         let base = vec![Vec3::ZERO; 100];

@@ -765,6 +765,9 @@ fn solve_leg(loco: &Locomotion, ch: &mut Character, l: usize, leg: &crate::Leg, 
     let level = to_char.transform_point3(ground).dot(up_c);
     let reference = ankle + up_c * level;
     let target = cap_displacement(reference, wanted, loco.params.max_ik_adjustment);
+    // Held back by the displacement cap: the foot is not where the ground
+    // wants it.
+    let capped = (target - wanted).length() > 1e-4 * (1.0 + wanted.length());
 
     // Chain IK: deltas D_i (pre-multiplied onto each chain joint's global
     // rotation, totals including the parents' turns).
@@ -778,6 +781,23 @@ fn solve_leg(loco: &Locomotion, ch: &mut Character, l: usize, leg: &crate::Leg, 
         target + (tip - ankle)
     } else {
         target
+    };
+    // A foot in the air has no ground to reach: where the straight path
+    // between two footprints leaves the leg's reach (a tight turn, a long
+    // step), the swing tucks in towards the hip instead of reaching for
+    // it.
+    let (tip_target, target) = if view.phase == LegPhase::Flight {
+        let hip = ch.chain_pos[0];
+        let reach: f32 = ch.chain_pos[..m]
+            .windows(2)
+            .map(|w| w[0].distance(w[1]))
+            .sum::<f32>()
+            * MAX_EXTENSION
+            * 0.995;
+        let tucked = hip + (tip_target - hip).clamp_length_max(reach);
+        (tucked, target + (tucked - tip_target))
+    } else {
+        (tip_target, target)
     };
     let clamped = if m == 3 {
         let s = solve_two_bone(
@@ -795,9 +815,7 @@ fn solve_leg(loco: &Locomotion, ch: &mut Character, l: usize, leg: &crate::Leg, 
     } else {
         solve_chain(&ch.chain_pos[..m], tip_target, &mut ch.chain_rot[..m - 1]).clamped
     };
-    // Out of reach, or held back by the displacement cap: either way the
-    // foot is not where the ground wants it.
-    let capped = (target - wanted).length() > 1e-4 * (1.0 + wanted.length());
+    // Capped, or out of reach.
     ch.legs[l].reach_failed = capped || (clamped && (tip_target - ch.chain_pos[0]).length() > 1e-4);
 
     // Write local rotations: local' = parent'⁻¹ · D · global, where a
