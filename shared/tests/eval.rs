@@ -17,12 +17,7 @@ use footfall::{
 };
 use std::sync::Arc;
 
-const NOT_YET: &[(&str, &str)] = &[
-    ("biped", "slope_up_35"),
-    ("quadruped", "slope_up_35"),
-    ("quadruped", "stairs_up"),
-    ("hexapod", "stairs_up"),
-];
+const NOT_YET: &[(&str, &str)] = &[("biped", "slope_up_35")];
 
 fn setup(name: &str) -> Locomotion {
     let model = demo::build(name, &Default::default()).unwrap().model;

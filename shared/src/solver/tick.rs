@@ -763,7 +763,14 @@ fn solve_leg(loco: &Locomotion, ch: &mut Character, l: usize, leg: &crate::Leg, 
     };
     let up_c = to_char.transform_vector3(up_world).normalize_or(Vec3::Y);
     let level = to_char.transform_point3(ground).dot(up_c);
-    let reference = ankle + up_c * level;
+    // (Where the body already leans or hugs the ground, the animated
+    // ankle itself may be the nearer reference: take the nearer.)
+    let carried = ankle + up_c * level;
+    let reference = if wanted.distance(ankle) <= wanted.distance(carried) {
+        ankle
+    } else {
+        carried
+    };
     let target = cap_displacement(reference, wanted, loco.params.max_ik_adjustment);
     // Held back by the displacement cap: the foot is not where the ground
     // wants it.
