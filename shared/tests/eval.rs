@@ -17,7 +17,7 @@ use footfall::{
 };
 use std::sync::Arc;
 
-const NOT_YET: &[(&str, &str)] = &[("biped", "slope_up_35")];
+const NOT_YET: &[(&str, &str)] = &[];
 
 fn setup(name: &str) -> Locomotion {
     let model = demo::build(name, &Default::default()).unwrap().model;

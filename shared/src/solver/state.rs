@@ -97,6 +97,8 @@ pub struct Character {
     /// Per leg: some weight was on a cycle last tick.
     pub(super) cycling: Vec<bool>,
     pub(super) last_velocity: Vec3,
+    /// The ground's rise per unit of travel under the feet, last tick.
+    pub(super) climb: f32,
     /// Hip lowering of the last tick (SPEC 4.5), along -up.
     pub(super) lowering: f32,
     pub(super) started: bool,
@@ -178,6 +180,7 @@ impl Character {
             step_start: vec![0.0; loco.rig.legs.len()],
             cycling: vec![false; loco.rig.legs.len()],
             last_velocity: Vec3::ZERO,
+            climb: 0.0,
             lowering: 0.0,
             started: false,
         })

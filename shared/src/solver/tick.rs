@@ -33,6 +33,10 @@ const MAX_DT: f32 = 0.25;
 const PARK_MAX_TURN: f32 = 0.26;
 /// Most the ground guard raises a foot, in leg lengths.
 const GUARD_MAX: f32 = 0.1;
+/// Time constant (s) of the climb the cadence follows.
+const CLIMB_SMOOTHING: f32 = 0.5;
+/// Most height (leg lengths) a cycle may climb or descend on a slope.
+const MAX_RISE: f32 = 0.45;
 /// Fastest cadence the sideways rule may ask for, as a fraction of the
 /// native cycle duration.
 const MIN_CYCLE_FRACTION: f32 = 0.4;
@@ -206,6 +210,15 @@ fn weights_and_duration(loco: &Locomotion, ch: &mut Character, f: &Frame) {
     // the cycles' directions (strafing with only forward and backward
     // cycles), the cadence rises so that each foot steps no further
     // sideways per cycle than the legs reach.
+    // Up or down a steep slope the legs cannot rise or drop a whole
+    // level stride's height in one step: the cadence rises so that the
+    // height gained per cycle stays within what a leg can take.
+    let rise = f.flat_v.length() * ch.climb.abs();
+    if rise > 1e-6 && native.frequency_hz > 0.0 {
+        let limit = MAX_RISE * loco.leg_length / rise;
+        let floor = MIN_CYCLE_FRACTION / native.frequency_hz;
+        ch.cycle_duration = ch.cycle_duration.min(limit.max(floor));
+    }
     let lateral = local_v.x.abs();
     if lateral > 1e-6 && native.frequency_hz > 0.0 {
         let limit = loco.lateral_stride / lateral;
@@ -493,6 +506,14 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
     let (hug_x, hug_z) = (p.ground_hug_x.unwrap_or(0.0), p.ground_hug_z.unwrap_or(0.0));
     let hug = hug_rotation(orientation, normal, hug_x, hug_z);
     let climb = climb_slope(&ch.feet, up, flat_v, CLIMB_SPREAD * loco.leg_length);
+    // The cadence follows the climb smoothly: on stairs the fit through
+    // the footprints jumps with every step.
+    let k = if dt > 0.0 {
+        1.0 - (-dt / CLIMB_SMOOTHING).exp()
+    } else {
+        0.0
+    };
+    ch.climb += (climb - ch.climb) * k;
     // A game may change velocity in one tick; lean no further than the
     // largest acceleration the cycles are built to follow.
     let lean_accel = lean_accel_of(accel, loco);
