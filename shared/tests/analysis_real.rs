@@ -69,6 +69,41 @@ fn within(value: f32, expect: f32, rel: f32, what: &str) {
     );
 }
 
+/// The planted phase `[land, lift]` (both ends of the foot down), as a
+/// cycle fraction.
+fn planted(l: &analysis::LegCycle) -> f32 {
+    l.lift_time + (1.0 - l.land_time)
+}
+
+/// Every leg's planted phase is at least `min` of the cycle.
+fn assert_planted(a: &ClipAnalysis, rig: &Rig, min: f32) {
+    for (l, leg) in a.legs.iter().zip(&rig.legs) {
+        assert!(
+            planted(l) >= min,
+            "{} {}: planted only {:.3} of the cycle (land {:.3}, lift {:.3})",
+            a.name,
+            leg.name,
+            planted(l),
+            l.land_time,
+            l.lift_time
+        );
+    }
+}
+
+/// Every leg's cycle distance is within `rel` of the legs' mean.
+fn assert_distances_agree(a: &ClipAnalysis, rel: f32) {
+    let d: Vec<f32> = a.legs.iter().map(|l| l.cycle_distance).collect();
+    let mean = d.iter().sum::<f32>() / d.len() as f32;
+    for x in &d {
+        assert!(
+            (x - mean).abs() <= rel * mean,
+            "{}: leg distances {d:?} spread more than {} % about {mean}",
+            a.name,
+            rel * 100.0
+        );
+    }
+}
+
 #[test]
 fn fox_walk_and_run() {
     let (m, rig) = load("Fox.glb");
@@ -96,6 +131,18 @@ fn fox_walk_and_run() {
     assert!((fronts - 0.5).abs() < 0.15, "front legs {fronts} apart");
     let hinds = cyclic(by("hind_left") - by("hind_right"));
     assert!((hinds - 0.5).abs() < 0.15, "hind legs {hinds} apart");
+    // The paws touch down and push off in one motion, some pressed
+    // through the floor (V-shaped height curves with no resting phase):
+    // each is still planted for a real part of the cycle, not for the one
+    // sample at the bottom of its V. Walk: 0.26–0.35 (hind_right 0.16).
+    // Run: front_right's wrist comes down at 0.40 and rises off the
+    // floor at 0.54 (0.142), the others 0.15–0.21.
+    assert_planted(&walk, &rig, 0.15);
+    assert_planted(&run, &rig, 0.14);
+    // The walk's paws slide back at nearly one speed: the legs agree on
+    // the distance. (The run's do not, ±70 %: its paws skate at speeds
+    // from 30 to 540 units per cycle; see `analysis::cycle::ground_motion`.)
+    assert_distances_agree(&walk, 0.1);
     // Survey (looking around on the spot) is the fox's grounded pose.
     assert_eq!(analyse(&m, &rig, "Survey").kind, ClipKind::Grounded);
 }
@@ -119,6 +166,10 @@ fn robot_walking_and_running() {
         0.1,
         "Robot Running native speed",
     );
+    for a in [&walk, &run] {
+        assert_distances_agree(a, 0.1);
+    }
+    assert_planted(&walk, &rig, 0.15);
     // The two feet alternate.
     let d = cyclic(walk.legs[0].stance_time - walk.legs[1].stance_time);
     assert!((d - 0.5).abs() < 0.1, "feet {d} apart");

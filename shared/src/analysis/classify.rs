@@ -45,42 +45,32 @@ pub fn analyse_samples(
     for (leg, c) in rig.legs.iter().zip(&mut curves) {
         let range = stance::height_range(&c.heel, &c.toe);
         let axis = stance::axis(&c.heel, &c.toe);
-        let heel_h: Vec<f32> = c.heel.iter().map(|p| p.y).collect();
-        let toe_h: Vec<f32> = c.toe.iter().map(|p| p.y).collect();
+        let st = stance::stance_sample(&c.heel, &c.toe, &axis, range);
+        let foot_direction =
+            stance::foot_direction(c.heel[st], c.toe[st], leg.foot_length, axis.direction);
         c.balance = c
             .heel
             .iter()
             .zip(&c.toe)
             .map(|(h, t)| footbase::balance(*h, *t, leg.foot_length, options.balance_sharpness))
             .collect();
-        let scales = keytimes::Scales {
-            range,
-            leg_length: samples.leg_length,
-            samples_per_key: samples.samples_per_key,
-        };
-        let passes: usize = std::env::var("FF_RC")
-            .ok()
-            .and_then(|v| v.parse().ok())
-            .unwrap_or(0);
-        let mut st = stance::stance_sample(&c.heel, &c.toe, &axis, range);
-        let mut pass = 0;
-        let (foot_direction, times) = loop {
-            let foot_direction =
-                stance::foot_direction(c.heel[st], c.toe[st], leg.foot_length, axis.direction);
-            c.base = (0..n)
-                .map(|i| footbase::base(c.heel[i], c.toe[i], foot_direction, c.balance[i]))
-                .collect();
-            let times = keytimes::key_times(&heel_h, &toe_h, &c.base, st, &scales, options);
-            let shift = match &times {
-                Ok(k) => ((k.lift + k.land - 1.0) * 0.5 * n as f32).round() as isize,
-                Err(_) => 0,
-            };
-            if pass >= passes || shift == 0 {
-                break (foot_direction, times);
-            }
-            st = (st as isize + shift).rem_euclid(n as isize) as usize;
-            pass += 1;
-        };
+        c.base = (0..n)
+            .map(|i| footbase::base(c.heel[i], c.toe[i], foot_direction, c.balance[i]))
+            .collect();
+        let heel_h: Vec<f32> = c.heel.iter().map(|p| p.y).collect();
+        let toe_h: Vec<f32> = c.toe.iter().map(|p| p.y).collect();
+        let times = keytimes::key_times(
+            &heel_h,
+            &toe_h,
+            &c.base,
+            st,
+            &keytimes::Scales {
+                range,
+                leg_length: samples.leg_length,
+                samples_per_key: samples.samples_per_key,
+            },
+            options,
+        );
         let (lo, hi) = c.base.iter().fold((Vec3::MAX, Vec3::MIN), |(lo, hi), p| {
             (lo.min(*p), hi.max(*p))
         });

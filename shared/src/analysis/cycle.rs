@@ -33,6 +33,23 @@ pub fn slide(base: &[Vec3], stance: usize, liftoff: f32, strike: f32) -> (Vec3, 
 /// phase and the slide picks up swing motion; the linear phase itself is
 /// what "the ground moving under the foot" means, and it is measured over
 /// many samples, which averages capture noise out.
+///
+/// Where the animator's paws skate, no single leg sees the ground speed
+/// and the legs disagree. The fox's Run is the example: while planted,
+/// front_right's paw slides back at ~540 units per cycle flat and ~30 on
+/// its toes, front_left's ~115 on its wrist and ~530 on its toes, the
+/// hind paws ~300 and ~250. Measured over this linear phase the four
+/// legs give 118, 446, 278 and 211. Averaging over the whole contact
+/// instead (strike → liftoff, or weighted by nearness to the floor)
+/// brings the run's legs within ±6–15 % of each other but takes the
+/// walk's from ±9 % to ±30 % (hind_right's paw slips forward after
+/// touching down and creeps in its band) and RobotExpressive's Walking
+/// from 4.85 to ~3 m (its contact band includes the heel strike and the
+/// roll, where the base slows), so no per-leg window is right for all:
+/// each leg keeps this measure and the clip takes the mean. For the run
+/// that mean (263) agrees within 2 % with the ground speed integrated
+/// over the cycle from whichever paws are planted at each moment
+/// (260–267).
 pub fn ground_motion(
     base: &[Vec3],
     stance: usize,
