@@ -167,6 +167,10 @@ impl Params {
             min_step_distance: self.min_step_distance * k,
             max_step_acceleration: self.max_step_acceleration * k,
             max_step_height: self.max_step_height * k,
+            // Radians per unit of acceleration: accelerations grow with the
+            // model, so the lean per unit shrinks (the same lean for the
+            // same motion relative to the body).
+            accelerate_tilt: self.accelerate_tilt / k,
             ..self.clone()
         }
     }

@@ -48,6 +48,9 @@ impl Lean {
 /// forward into a climb by `climb_tilt` of the slope angle. `hugged_x` /
 /// `hugged_z` (the ground hug amounts) take away the lean on axes the
 /// ground already sets.
+/// Largest lean about either axis, radians (30°).
+pub const MAX_LEAN: f32 = 0.52;
+
 pub fn lean_rotation(
     orientation: Quat,
     lean: &Lean,
@@ -64,8 +67,10 @@ pub fn lean_rotation(
     // turns +Y towards +Z); sideways acceleration rolls about Z.
     let pitch = a.dot(z) * accelerate_tilt + lean.climb.atan() * climb_tilt;
     let roll = -a.dot(x) * accelerate_tilt;
-    let pitch = pitch * (1.0 - hugged_z.clamp(0.0, 1.0));
-    let roll = roll * (1.0 - hugged_x.clamp(0.0, 1.0));
+    // Never more than MAX_LEAN either way: a tight turn's centripetal
+    // acceleration must not lay the body on its side.
+    let pitch = (pitch * (1.0 - hugged_z.clamp(0.0, 1.0))).clamp(-MAX_LEAN, MAX_LEAN);
+    let roll = (roll * (1.0 - hugged_x.clamp(0.0, 1.0))).clamp(-MAX_LEAN, MAX_LEAN);
     if !(pitch.is_finite() && roll.is_finite()) {
         return Quat::IDENTITY;
     }
