@@ -31,6 +31,9 @@ const MAX_DT: f32 = 0.25;
 /// A parked leg steps anyway when its footprint would turn more than this
 /// (radians): turning on the spot needs steps even when they are short.
 const PARK_MAX_TURN: f32 = 0.26;
+/// A solved leg tip this far (leg lengths) from its target has failed to
+/// reach it (0.2 %: 1.8 mm on a 0.9 m leg).
+const REACH_TOLERANCE: f32 = 0.002;
 /// Most the ground guard raises a foot, in leg lengths.
 const GUARD_MAX: f32 = 0.1;
 /// Time constant (s) of the climb the cadence follows.
@@ -843,9 +846,6 @@ fn solve_leg(loco: &Locomotion, ch: &mut Character, l: usize, leg: &crate::Leg, 
     } else {
         solve_chain(&ch.chain_pos[..m], tip_target, &mut ch.chain_rot[..m - 1]).clamped
     };
-    // Capped, or out of reach.
-    ch.legs[l].reach_failed = capped || (clamped && (tip_target - ch.chain_pos[0]).length() > 1e-4);
-
     // Write local rotations: local' = parent'⁻¹ · D · global, where a
     // joint's new global is its old one carried by the turn of the chain
     // segment it hangs from. (The parent of a chain joint need not be the
@@ -855,6 +855,11 @@ fn solve_leg(loco: &Locomotion, ch: &mut Character, l: usize, leg: &crate::Leg, 
         let d = ch.chain_rot[(i - 1).min(m - 2)];
         ch.chain_new[i] = ch.chain_new[i - 1] + d * (ch.chain_pos[i] - ch.chain_pos[i - 1]);
     }
+    // Capped, or out of reach: the solved tip misses its target by more
+    // than a hair (a leg the clip itself holds straight is solved to just
+    // short of straight, which is not a miss).
+    let miss = ch.chain_new[m - 1].distance(tip_target);
+    ch.legs[l].reach_failed = capped || (clamped && miss > REACH_TOLERANCE * loco.leg_length);
     let carried = |ch: &Character, j: u16| -> Affine3A {
         let old = *ms.get(j as usize);
         match carrier(sk, &leg.chain, j) {
