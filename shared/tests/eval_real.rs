@@ -1,0 +1,97 @@
+//! `footfall eval`'s bars on the real models in ../shared/data (Fox and
+//! RobotExpressive), with their legs detected as a user's would be.
+//!
+//! The cells in `NOT_YET` do not meet every bar yet; the closing note of
+//! issue 4 gives their figures and why (both clips skate or sink their
+//! feet in the raw animation, which bounds fidelity, and RobotExpressive
+//! walks 4.3 leg lengths a second). As in `eval.rs`, the list can only
+//! shrink: `not_yet_is_still_not_met` fails once a listed cell passes.
+
+mod common;
+
+use footfall::{
+    eval::{evaluate, Metrics, Mode, ScenarioName},
+    import,
+    params::Params,
+    rig::detect::detect,
+    solver::Locomotion,
+};
+use std::sync::Arc;
+
+const MODELS: [&str; 2] = ["Fox.glb", "RobotExpressive.glb"];
+
+const NOT_YET: &[(&str, &str)] = &[
+    ("Fox.glb", "flat_native"),
+    ("Fox.glb", "speed_sweep"),
+    ("Fox.glb", "slope_up_20"),
+    ("Fox.glb", "slope_down_20"),
+    ("Fox.glb", "slope_up_35"),
+    ("Fox.glb", "stairs_up"),
+    ("Fox.glb", "stairs_down"),
+    ("RobotExpressive.glb", "flat_native"),
+    ("RobotExpressive.glb", "speed_sweep"),
+    ("RobotExpressive.glb", "backward"),
+    ("RobotExpressive.glb", "circle"),
+    ("RobotExpressive.glb", "stop_and_go"),
+    ("RobotExpressive.glb", "slope_up_20"),
+    ("RobotExpressive.glb", "slope_down_20"),
+    ("RobotExpressive.glb", "slope_up_35"),
+    ("RobotExpressive.glb", "stairs_up"),
+    ("RobotExpressive.glb", "stairs_down"),
+    ("RobotExpressive.glb", "rough"),
+    ("RobotExpressive.glb", "crates"),
+    ("RobotExpressive.glb", "planet"),
+];
+
+fn setup(file: &str) -> Locomotion {
+    let bytes = common::read_data(file);
+    let model = import::gltf::import(&bytes, &mut |_| None).unwrap();
+    let rig = detect(&model).unwrap();
+    Locomotion::analyse(Arc::new(model), rig, &Params::default()).unwrap()
+}
+
+fn within(x: f32, bar: f32) -> bool {
+    x.partial_cmp(&bar).is_some_and(|o| o.is_le())
+}
+
+fn meets(m: &Metrics) -> bool {
+    within(m.skate_mm, 1.0)
+        && within(m.penetration_mm, 5.0)
+        && within(m.float_mm, 5.0)
+        && m.fidelity_deg.is_none_or(|f| within(f, 1.0))
+        && within(m.reach_fail_pct, 1.0)
+}
+
+#[test]
+fn real_models_meet_the_bars_where_they_can() {
+    let mut failures = Vec::new();
+    let mut not_yet_met = Vec::new();
+    for file in MODELS {
+        let loco = setup(file);
+        for s in ScenarioName::ALL {
+            let m = evaluate(&loco, s, Mode::Solver, &mut || 0.0).unwrap();
+            assert!(m.ticks > 200 && m.planted_phases > 4, "{file} {s}: {m:?}");
+            let listed = NOT_YET.contains(&(file, s.as_str()));
+            match (meets(&m), listed) {
+                (false, false) => failures.push(format!("{file} {s}: {m:?}")),
+                (true, true) => not_yet_met.push(format!("{file} {s}")),
+                _ => {}
+            }
+            // Whatever the bars say, the solver never does worse than the
+            // raw clips at keeping planted feet still.
+            let raw = evaluate(&loco, s, Mode::Baseline, &mut || 0.0).unwrap();
+            assert!(
+                m.skate_mm < raw.skate_mm,
+                "{file} {s}: skate {} vs raw {}",
+                m.skate_mm,
+                raw.skate_mm
+            );
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    assert!(
+        not_yet_met.is_empty(),
+        "these meet the bars now, take them off NOT_YET: {}",
+        not_yet_met.join(", ")
+    );
+}
