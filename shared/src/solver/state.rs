@@ -21,6 +21,40 @@ pub struct Input {
     pub dt: f32,
 }
 
+impl Input {
+    /// The input for a game that only has the character's transform:
+    /// velocity and turning rate inferred from where it was `dt` seconds
+    /// ago (`previous`) and where it is now. The turning rate is the turn
+    /// about the current up; a change of up (walking round a planet) is
+    /// not turning.
+    pub fn from_transforms(previous: (Vec3, Quat), current: (Vec3, Quat), dt: f32) -> Self {
+        let (p0, q0) = previous;
+        let (p1, q1) = current;
+        let (velocity, angular_speed) = if dt > 0.0 && dt.is_finite() {
+            let up = (q1 * Vec3::Y).normalize_or(Vec3::Y);
+            // Heading change about up: the forward axes projected on the
+            // plane across up.
+            let flat = |v: Vec3| (v - up * v.dot(up)).normalize_or_zero();
+            let (f0, f1) = (flat(q0 * Vec3::Z), flat(q1 * Vec3::Z));
+            let turn = if f0 == Vec3::ZERO || f1 == Vec3::ZERO {
+                0.0
+            } else {
+                f0.cross(f1).dot(up).atan2(f0.dot(f1))
+            };
+            ((p1 - p0) / dt, turn / dt)
+        } else {
+            (Vec3::ZERO, 0.0)
+        };
+        Self {
+            position: p1,
+            orientation: q1,
+            velocity,
+            angular_speed,
+            dt,
+        }
+    }
+}
+
 /// Where in its step a leg is (SPEC 4: from the key times).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum LegPhase {
@@ -184,5 +218,35 @@ impl Character {
             lowering: 0.0,
             started: false,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn input_from_successive_transforms() {
+        let q0 = Quat::from_rotation_y(0.3);
+        let q1 = Quat::from_rotation_y(0.35);
+        let i = Input::from_transforms(
+            (Vec3::new(1.0, 0.0, 2.0), q0),
+            (Vec3::new(1.1, 0.0, 2.2), q1),
+            0.1,
+        );
+        assert!((i.velocity - Vec3::new(1.0, 0.0, 2.0)).length() < 1e-5);
+        // Turning left (positive about +Y) at 0.5 rad/s.
+        assert!((i.angular_speed - 0.5).abs() < 1e-4, "{}", i.angular_speed);
+        assert_eq!(
+            (i.position, i.orientation, i.dt),
+            (Vec3::new(1.1, 0.0, 2.2), q1, 0.1)
+        );
+        // Up tilting over a planet is not a turn.
+        let tilt = Quat::from_rotation_x(0.05);
+        let i = Input::from_transforms((Vec3::ZERO, Quat::IDENTITY), (Vec3::Z, tilt), 0.1);
+        assert!(i.angular_speed.abs() < 1e-4, "{}", i.angular_speed);
+        // No time: nothing inferred.
+        let i = Input::from_transforms((Vec3::ZERO, q0), (Vec3::X, q1), 0.0);
+        assert_eq!((i.velocity, i.angular_speed), (Vec3::ZERO, 0.0));
     }
 }
