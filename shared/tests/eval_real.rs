@@ -23,9 +23,6 @@ const MODELS: [&str; 2] = ["Fox.glb", "RobotExpressive.glb"];
 const NOT_YET: &[(&str, &str)] = &[
     ("Fox.glb", "flat_native"),
     ("Fox.glb", "speed_sweep"),
-    ("Fox.glb", "slope_up_20"),
-    ("Fox.glb", "slope_down_20"),
-    ("Fox.glb", "slope_up_35"),
     ("Fox.glb", "stairs_up"),
     ("Fox.glb", "stairs_down"),
     ("RobotExpressive.glb", "flat_native"),

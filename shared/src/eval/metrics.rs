@@ -208,13 +208,26 @@ impl Meter {
             }
             let track = &mut self.legs[i];
             if view.phase == LegPhase::Planted {
-                // The foot base (SPEC 2.6) with the stance foot vector of
-                // the footprint it stands on.
-                let foot = view.footprint.toe - view.footprint.heel;
+                // The foot base (SPEC 2.6) with the stance foot vector
+                // turned as the solved foot is turned from the raw one.
+                let rot = |m: &glam::Affine3A| m.to_scale_rotation_translation().1.normalize();
+                let turn = ch.root_orientation
+                    * rot(ms.get(leg.ankle as usize))
+                    * rot(ch.animated_space().get(leg.ankle as usize)).inverse();
+                let foot = turn * ch.stance_foot(i);
                 let k = crate::analysis::AnalysisOptions::default().balance_sharpness;
-                let b = (k * (heel - toe).dot(up) / leg.foot_length.max(1e-6)).atan()
-                    / std::f32::consts::PI
-                    + 0.5;
+                // Which end is down is the animator's call: the balance of
+                // the raw clip's foot (SPEC 2.5, heights in its own frame),
+                // so on a slope a foot tilted to the ground is not read as
+                // rolling onto its heel.
+                let raw = ch.animated_space();
+                let heel_a = raw
+                    .get(leg.ankle as usize)
+                    .transform_point3(leg.heel_offset);
+                let toe_a = raw
+                    .get(leg.toe as usize)
+                    .transform_point3(leg.toe_tip_offset);
+                let b = footbase::balance(heel_a, toe_a, leg.foot_length, k);
                 let base = footbase::base(heel, toe, foot, b);
                 if let Some(h) = surface(base, up) {
                     self.float_sum += h.max(0.0) as f64;

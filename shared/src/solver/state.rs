@@ -147,6 +147,13 @@ impl Character {
         &self.animated
     }
 
+    /// Leg `leg`'s heel → toe vector at stance, blended over this tick's
+    /// cycles (character space): what the foot base (SPEC 2.6) is measured
+    /// with. Zero for a leg index out of range.
+    pub fn stance_foot(&self, leg: usize) -> Vec3 {
+        self.leg_foot.get(leg).copied().unwrap_or(Vec3::ZERO)
+    }
+
     /// Model space of [`Character::animated`] (character space).
     pub fn animated_space(&self) -> &ModelSpace {
         &self.animated_space
