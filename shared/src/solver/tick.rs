@@ -795,7 +795,14 @@ fn solve_leg(loco: &Locomotion, ch: &mut Character, l: usize, leg: &crate::Leg, 
     } else {
         carried
     };
-    let target = cap_displacement(reference, wanted, loco.params.max_ik_adjustment);
+    // A foot in the air is not capped: it has no ground to be wrenched
+    // towards, only the step path, and a capped swing would jump to its
+    // footprint at touch-down (out-of-reach swings tuck in below).
+    let target = if view.phase == LegPhase::Flight {
+        wanted
+    } else {
+        cap_displacement(reference, wanted, loco.params.max_ik_adjustment)
+    };
     // Held back by the displacement cap: the foot is not where the ground
     // wants it.
     let capped = (target - wanted).length() > 1e-4 * (1.0 + wanted.length());
