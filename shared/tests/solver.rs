@@ -300,3 +300,50 @@ fn stop_and_go_parks_and_unparks_the_legs() {
         );
     }
 }
+
+/// What a viewer draws: a leg in flight has a step path from the
+/// footprint it left to the one ahead, which passes through this tick's
+/// target; a planted leg has none.
+#[test]
+fn flight_paths_run_between_the_footprints() {
+    let floor = Plane::horizontal(0.0).unwrap();
+    let (loco, _) = setup("biped");
+    let mut ch = Character::new(&loco).unwrap();
+    let mut path = [Vec3::ZERO; 17];
+    let mut drawn = 0;
+    for k in 0..240 {
+        let input = Input {
+            position: Vec3::new(0.0, 0.0, 1.4 * k as f32 / 60.0),
+            orientation: Quat::IDENTITY,
+            velocity: Vec3::new(0.0, 0.0, 1.4),
+            angular_speed: 0.0,
+            dt: 1.0 / 60.0,
+        };
+        tick(&loco, &mut ch, &input, &floor);
+        for l in 0..loco.rig.legs.len() {
+            let v = ch.legs[l];
+            let has = footfall::solver::flight_path(&loco, &ch, l, &mut path);
+            assert_eq!(has, v.phase == LegPhase::Flight);
+            if !has {
+                continue;
+            }
+            drawn += 1;
+            assert!(
+                (path[0] - v.previous.heel).length() < 0.03,
+                "{:?} vs {:?}",
+                path[0],
+                v.previous.heel
+            );
+            assert!(
+                (path[16] - v.next.heel).length() < 0.03,
+                "{:?} vs {:?}",
+                path[16],
+                v.next.heel
+            );
+            // The foot rises on the way.
+            assert!(path[8].y > 0.02, "{:?}", path[8]);
+        }
+    }
+    assert!(drawn > 50, "{drawn}");
+    assert!(!footfall::solver::flight_path(&loco, &ch, 99, &mut path));
+}

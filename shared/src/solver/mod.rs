@@ -10,4 +10,4 @@ mod tick;
 
 pub use locomotion::Locomotion;
 pub use state::{Character, Input, LegPhase, LegView};
-pub use tick::{animate, tick};
+pub use tick::{animate, flight_path, tick};

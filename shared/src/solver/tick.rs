@@ -909,3 +909,37 @@ fn carrier(sk: &crate::Skeleton, chain: &[u16], j: u16) -> Option<usize> {
     }
     None
 }
+
+/// The step path leg `leg` is on this tick, for drawing: `out.len()`
+/// points from the footprint it left to the one it is heading for, with
+/// the animator's step shape and the obstacle arc (SPEC 4.3; the terrain
+/// probe that can raise the foot further is applied per tick and not
+/// shown here). Returns false, writing nothing, when the leg is not in
+/// flight or `leg` is out of range.
+pub fn flight_path(loco: &Locomotion, ch: &Character, leg: usize, out: &mut [Vec3]) -> bool {
+    let Some(view) = ch.legs.get(leg) else {
+        return false;
+    };
+    if view.phase != LegPhase::Flight || out.is_empty() {
+        return false;
+    }
+    let b = leg_blend(loco, &ch.weights, leg);
+    let up = ch.root_orientation * Vec3::Y;
+    let ends = FlightEnds {
+        from: view.previous.heel,
+        from_normal: view.previous.normal,
+        to: view.next.heel,
+        to_normal: view.next.normal,
+    };
+    let n = out.len();
+    for (k, p) in out.iter_mut().enumerate() {
+        let s = if n == 1 {
+            1.0
+        } else {
+            k as f32 / (n - 1) as f32
+        };
+        let t_shape = b.liftoff + s * (b.strike - b.liftoff);
+        *p = flight_point(&ends, up, trajectory(loco, &ch.weights, leg, t_shape), s);
+    }
+    true
+}
