@@ -2,6 +2,7 @@
 
 mod commands;
 mod load;
+mod serve;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -35,6 +36,8 @@ enum Command {
     Analyze(commands::analyze::Args),
     /// Run the scripted scenarios and measure skating, penetration, fidelity and cost.
     Eval(commands::eval::Args),
+    /// Serve the HTTP API (clip analysis so far).
+    Serve(serve::Args),
     /// Write a built-in demo character with its clips and meshes as GLB.
     ExportDemo {
         /// biped, quadruped or hexapod.
@@ -57,6 +60,7 @@ fn main() -> ExitCode {
         } => commands::inspect::run(&model, json, bvh_scale),
         Command::Analyze(args) => commands::analyze::run(args),
         Command::Eval(args) => commands::eval::run(args),
+        Command::Serve(args) => serve::run(args),
         Command::ExportDemo { name, out, fps } => commands::export_demo::run(&name, &out, fps),
     };
     match result {

@@ -1,0 +1,52 @@
+//! Errors as the API renders them: `{"error": {"code", "message"}}` with
+//! the status that says whose fault it was.
+
+use axum::{
+    http::StatusCode,
+    response::{IntoResponse, Response},
+    Json,
+};
+use serde_json::json;
+
+#[derive(Debug)]
+pub struct ApiError {
+    pub status: StatusCode,
+    /// A stable machine-readable code (`payload_too_large`, …).
+    pub code: &'static str,
+    pub message: String,
+}
+
+impl ApiError {
+    pub fn new(status: StatusCode, code: &'static str, message: impl Into<String>) -> Self {
+        Self {
+            status,
+            code,
+            message: message.into(),
+        }
+    }
+}
+
+impl IntoResponse for ApiError {
+    fn into_response(self) -> Response {
+        if self.status.is_server_error() {
+            tracing::error!(code = self.code, message = %self.message, "request failed");
+        } else {
+            tracing::info!(code = self.code, message = %self.message, "request refused");
+        }
+        let body = json!({"error": {"code": self.code, "message": self.message}});
+        (self.status, Json(body)).into_response()
+    }
+}
+
+/// A library error about an uploaded model, with the status it deserves.
+impl From<footfall::Error> for ApiError {
+    fn from(e: footfall::Error) -> Self {
+        use footfall::Error as E;
+        let (status, code) = match &e {
+            E::NoSkin | E::NoAnimation => (StatusCode::UNPROCESSABLE_ENTITY, "not_animatable"),
+            E::Invalid(_) => (StatusCode::UNPROCESSABLE_ENTITY, "unprocessable"),
+            _ => (StatusCode::BAD_REQUEST, "invalid_model"),
+        };
+        Self::new(status, code, e.to_string())
+    }
+}

@@ -1,0 +1,133 @@
+//! `POST /api/v1/analyze` on a real server, on a real port: the real
+//! models answer the same JSON as `footfall analyze --json`; bad uploads
+//! get a 4xx with a JSON error and the server keeps serving.
+
+use footfall_tests::{data_path, footfall_ok, Server};
+use serde_json::Value;
+
+fn agent() -> ureq::Agent {
+    ureq::Agent::config_builder()
+        .http_status_as_error(false)
+        .build()
+        .into()
+}
+
+/// POSTs `body` and returns (status, JSON body).
+fn post(server: &Server, body: &[u8]) -> (u16, Value) {
+    let mut resp = agent()
+        .post(format!("{}/api/v1/analyze", server.url))
+        .content_type("model/gltf-binary")
+        .send(body)
+        .expect("request");
+    let status = resp.status().as_u16();
+    let text = resp
+        .body_mut()
+        .with_config()
+        .limit(64 << 20)
+        .read_to_string()
+        .expect("body");
+    let json = serde_json::from_str(&text)
+        .unwrap_or_else(|e| panic!("status {status}: body is not JSON ({e}): {text:.200}"));
+    (status, json)
+}
+
+fn assert_error(status: u16, body: &Value, want: u16, code: &str) {
+    assert_eq!(status, want, "{body}");
+    assert_eq!(body["error"]["code"], code, "{body}");
+    assert!(
+        body["error"]["message"]
+            .as_str()
+            .is_some_and(|m| !m.is_empty()),
+        "{body}"
+    );
+}
+
+fn healthy(server: &Server) -> bool {
+    agent()
+        .get(format!("{}/healthz", server.url))
+        .call()
+        .is_ok_and(|r| r.status() == 200)
+}
+
+#[test]
+fn real_models_answer_what_the_cli_answers() {
+    let server = Server::start(&[]);
+    for file in ["Fox.glb", "RobotExpressive.glb"] {
+        let path = data_path(file);
+        let bytes = std::fs::read(&path).unwrap();
+        let (status, over_http) = post(&server, &bytes);
+        assert_eq!(status, 200, "{file}: {over_http}");
+        let cli: Value =
+            serde_json::from_str(&footfall_ok(&["analyze", path.to_str().unwrap(), "--json"]))
+                .unwrap();
+        assert_eq!(over_http, cli, "{file}: HTTP and CLI disagree");
+        assert!(!over_http["clips"].as_array().unwrap().is_empty());
+    }
+}
+
+#[test]
+fn bad_uploads_get_json_errors_and_the_server_keeps_serving() {
+    let mut server = Server::start(&["--max-upload-mb", "1"]);
+    let fox = std::fs::read(data_path("Fox.glb")).unwrap();
+
+    // Not glTF at all.
+    let (s, b) = post(&server, b"hello, this is not a model");
+    assert_error(s, &b, 415, "unsupported_media_type");
+    let noise: Vec<u8> = (0..4096u32)
+        .map(|i| (i.wrapping_mul(2_654_435_761) >> 13) as u8)
+        .collect();
+    let (s, b) = post(&server, &noise);
+    assert_eq!(s, 415, "{b}");
+
+    // Truncated GLB, at several points.
+    for cut in [13, 20, 200, fox.len() / 2] {
+        let (s, b) = post(&server, &fox[..cut]);
+        assert_error(s, &b, 400, "invalid_model");
+    }
+
+    // A GLB whose JSON declares an absurd accessor count.
+    let json = br#"{"asset":{"version":"2.0"},"buffers":[{"byteLength":16}],"bufferViews":[{"buffer":0,"byteLength":16}],"accessors":[{"bufferView":0,"componentType":5126,"count":4000000000,"type":"VEC3"}],"meshes":[{"primitives":[{"attributes":{"POSITION":0}}]}],"nodes":[{"mesh":0}],"scenes":[{"nodes":[0]}]}"#;
+    let mut glb = Vec::new();
+    let pad = (4 - json.len() % 4) % 4;
+    let json_len = json.len() + pad;
+    let total = 12 + 8 + json_len + 8 + 16;
+    glb.extend_from_slice(b"glTF");
+    glb.extend_from_slice(&2u32.to_le_bytes());
+    glb.extend_from_slice(&(total as u32).to_le_bytes());
+    glb.extend_from_slice(&(json_len as u32).to_le_bytes());
+    glb.extend_from_slice(b"JSON");
+    glb.extend_from_slice(json);
+    glb.extend(std::iter::repeat_n(b' ', pad));
+    glb.extend_from_slice(&16u32.to_le_bytes());
+    glb.extend_from_slice(b"BIN\0");
+    glb.extend_from_slice(&[0u8; 16]);
+    let (s, b) = post(&server, &glb);
+    assert!((400..500).contains(&s), "{s}: {b}");
+
+    // Well-formed models that cannot walk: 422 with the reason.
+    let mut idle_only = footfall::demo::build("biped", &Default::default())
+        .unwrap()
+        .model;
+    idle_only.clips.retain(|c| c.name == "idle");
+    let (s, b) = post(&server, &footfall::export::to_glb(&idle_only).unwrap());
+    assert_error(s, &b, 422, "no_cycles");
+    assert!(
+        b["error"]["message"].as_str().unwrap().contains("idle"),
+        "{b}"
+    );
+    let mut still = idle_only.clone();
+    still.clips.clear();
+    let (s, b) = post(&server, &footfall::export::to_glb(&still).unwrap());
+    assert!(s == 422, "{s}: {b}");
+
+    // Too large.
+    let too_big = vec![b'{'; (1 << 20) + 10];
+    let (s, b) = post(&server, &too_big);
+    assert_error(s, &b, 413, "payload_too_large");
+
+    // Still alive, still answering.
+    assert!(server.alive());
+    assert!(healthy(&server));
+    let (s, _) = post(&server, b"{}");
+    assert!((400..500).contains(&s));
+}
