@@ -10,25 +10,7 @@ use footfall::{
 };
 
 pub async fn analyze(State(state): State<AppState>, body: Body) -> Result<Json<Report>, ApiError> {
-    let bytes = axum::body::to_bytes(body, state.max_upload)
-        .await
-        .map_err(|e| {
-            ApiError::new(
-                StatusCode::PAYLOAD_TOO_LARGE,
-                "payload_too_large",
-                format!(
-                    "the upload is larger than {} bytes (or was cut off: {e})",
-                    state.max_upload
-                ),
-            )
-        })?;
-    if !looks_like_gltf(&bytes) {
-        return Err(ApiError::new(
-            StatusCode::UNSUPPORTED_MEDIA_TYPE,
-            "unsupported_media_type",
-            "expected a GLB file (magic \"glTF\") or glTF JSON",
-        ));
-    }
+    let bytes = read_upload(&state, body).await?;
     let permit = state.analyses.clone().try_acquire_owned().map_err(|_| {
         ApiError::new(
             StatusCode::TOO_MANY_REQUESTS,
@@ -58,6 +40,31 @@ pub async fn analyze(State(state): State<AppState>, body: Body) -> Result<Json<R
             ),
         )),
     }
+}
+
+/// Reads an uploaded model: no more than the upload limit (413 beyond),
+/// and it must look like glTF (415 otherwise).
+pub async fn read_upload(state: &AppState, body: Body) -> Result<axum::body::Bytes, ApiError> {
+    let bytes = axum::body::to_bytes(body, state.max_upload)
+        .await
+        .map_err(|e| {
+            ApiError::new(
+                StatusCode::PAYLOAD_TOO_LARGE,
+                "payload_too_large",
+                format!(
+                    "the upload is larger than {} bytes (or was cut off: {e})",
+                    state.max_upload
+                ),
+            )
+        })?;
+    if !looks_like_gltf(&bytes) {
+        return Err(ApiError::new(
+            StatusCode::UNSUPPORTED_MEDIA_TYPE,
+            "unsupported_media_type",
+            "expected a GLB file (magic \"glTF\") or glTF JSON",
+        ));
+    }
+    Ok(bytes)
 }
 
 /// GLB starts with its magic; glTF JSON with an object.

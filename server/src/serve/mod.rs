@@ -2,12 +2,13 @@
 //! ([`AppState`]), handlers are thin, errors render themselves
 //! ([`error::ApiError`]).
 //!
-//! So far it answers clip analysis (`POST /api/v1/analyze`) and health
-//! checks; worlds, streaming and the viewer come with the rest of the
+//! So far it answers clip analysis (`POST /api/v1/analyze`), keeps
+//! uploaded models (`/api/v1/models`) and health checks; worlds, streaming and the viewer come with the rest of the
 //! server issue.
 
 mod analyze;
 mod error;
+mod models;
 
 use axum::{extract::DefaultBodyLimit, routing::get, routing::post, Router};
 use std::{net::SocketAddr, sync::Arc, time::Duration};
@@ -30,6 +31,9 @@ pub struct Args {
     /// Analyses run at once (more are refused with 429 until one ends).
     #[arg(long, env = "FOOTFALL_ANALYZE_CONCURRENCY", default_value_t = 2)]
     pub analyze_concurrency: usize,
+    /// Where uploaded models are kept (created when needed).
+    #[arg(long, env = "FOOTFALL_DATA_DIR", default_value = "footfall-data")]
+    pub data_dir: std::path::PathBuf,
 }
 
 /// Everything the handlers share.
@@ -40,6 +44,7 @@ pub struct AppState {
     /// Permits for analyses in flight; a permit lives as long as the
     /// blocking analysis does, even past its time limit.
     pub analyses: Arc<Semaphore>,
+    pub data_dir: std::path::PathBuf,
 }
 
 impl AppState {
@@ -49,6 +54,7 @@ impl AppState {
                 .unwrap_or(usize::MAX),
             analyze_timeout: Duration::from_secs(args.analyze_timeout_s.max(1)),
             analyses: Arc::new(Semaphore::new(args.analyze_concurrency.max(1))),
+            data_dir: args.data_dir.clone(),
         }
     }
 }
@@ -58,6 +64,7 @@ pub fn router(state: AppState) -> Router {
     Router::new()
         .route("/healthz", get(|| async { "ok" }))
         .route("/api/v1/analyze", post(analyze::analyze))
+        .route("/api/v1/models", post(models::upload).get(models::list))
         // Bodies are read with our own limit so that a too-large upload
         // gets the same JSON error as every other failure.
         .layer(DefaultBodyLimit::disable())
