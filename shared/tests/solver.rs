@@ -231,14 +231,10 @@ fn a_quadruped_hugging_the_ground_pitches_with_the_slope() {
 /// Walk, stop, walk on: once stopped the feet stay on their footprints
 /// (no stepping on the spot, the planted foot never moves), and the legs
 /// step again when the character moves off.
-///
-/// The hexapod is not in this list yet: when it moves off, a leg whose
-/// turn to step comes late in its long stance drags ~1 cm before it lifts
-/// (recorded in the issue note).
 #[test]
 fn stop_and_go_parks_and_unparks_the_legs() {
     let floor = Plane::horizontal(0.0).unwrap();
-    for name in ["biped", "quadruped"] {
+    for name in ["biped", "quadruped", "hexapod"] {
         let (loco, _) = setup(name);
         let mut ch = Character::new(&loco).unwrap();
         let dt = 1.0 / 60.0;
