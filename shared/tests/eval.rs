@@ -10,7 +10,7 @@
 
 use footfall::{
     demo,
-    eval::{evaluate, Metrics, Mode, ScenarioName},
+    eval::{evaluate, Bars, Metrics, Mode, ScenarioName},
     params::Params,
     rig::detect::detect,
     solver::Locomotion,
@@ -30,32 +30,9 @@ fn run(loco: &Locomotion, s: ScenarioName, mode: Mode) -> Metrics {
     evaluate(loco, s, mode, &mut || 0.0).unwrap()
 }
 
-/// `x` is a number no greater than `bar` (NaN never passes).
-fn within(x: f32, bar: f32) -> bool {
-    x.partial_cmp(&bar).is_some_and(|o| o.is_le())
-}
-
 /// What is wrong with `m` by the bars, if anything.
 fn violations(m: &Metrics) -> Vec<String> {
-    let mut v = Vec::new();
-    if !within(m.skate_mm, 1.0) {
-        v.push(format!("skate {:.3} mm", m.skate_mm));
-    }
-    if !within(m.penetration_mm, 5.0) {
-        v.push(format!("penetration {:.3} mm", m.penetration_mm));
-    }
-    if !within(m.float_mm, 5.0) {
-        v.push(format!("float {:.3} mm", m.float_mm));
-    }
-    if let Some(f) = m.fidelity_deg {
-        if !within(f, 1.0) {
-            v.push(format!("fidelity {f:.3}°"));
-        }
-    }
-    if !within(m.reach_fail_pct, 1.0) {
-        v.push(format!("reach failures {:.2} %", m.reach_fail_pct));
-    }
-    v
+    m.violations(&Bars::default())
 }
 
 #[test]

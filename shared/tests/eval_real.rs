@@ -10,7 +10,7 @@
 mod common;
 
 use footfall::{
-    eval::{evaluate, Metrics, Mode, ScenarioName},
+    eval::{evaluate, Bars, Metrics, Mode, ScenarioName},
     import,
     params::Params,
     rig::detect::detect,
@@ -41,16 +41,8 @@ fn setup(file: &str) -> Locomotion {
     Locomotion::analyse(Arc::new(model), rig, &Params::default()).unwrap()
 }
 
-fn within(x: f32, bar: f32) -> bool {
-    x.partial_cmp(&bar).is_some_and(|o| o.is_le())
-}
-
 fn meets(m: &Metrics) -> bool {
-    within(m.skate_mm, 1.0)
-        && within(m.penetration_mm, 5.0)
-        && within(m.float_mm, 5.0)
-        && m.fidelity_deg.is_none_or(|f| within(f, 1.0))
-        && within(m.reach_fail_pct, 1.0)
+    m.violations(&Bars::default()).is_empty()
 }
 
 #[test]

@@ -145,3 +145,12 @@ impl Drop for Server {
         let _ = self.child.wait();
     }
 }
+
+/// A blocking HTTP client that hands back 4xx/5xx responses instead of
+/// turning them into errors (the tests check statuses and bodies).
+pub fn http() -> ureq::Agent {
+    ureq::Agent::config_builder()
+        .http_status_as_error(false)
+        .build()
+        .into()
+}

@@ -2,19 +2,12 @@
 //! models answer the same JSON as `footfall analyze --json`; bad uploads
 //! get a 4xx with a JSON error and the server keeps serving.
 
-use footfall_tests::{data_path, footfall_ok, Server};
+use footfall_tests::{data_path, footfall_ok, http, Server};
 use serde_json::Value;
-
-fn agent() -> ureq::Agent {
-    ureq::Agent::config_builder()
-        .http_status_as_error(false)
-        .build()
-        .into()
-}
 
 /// POSTs `body` and returns (status, JSON body).
 fn post(server: &Server, body: &[u8]) -> (u16, Value) {
-    let mut resp = agent()
+    let mut resp = http()
         .post(format!("{}/api/v1/analyze", server.url))
         .content_type("model/gltf-binary")
         .send(body)
@@ -43,7 +36,7 @@ fn assert_error(status: u16, body: &Value, want: u16, code: &str) {
 }
 
 fn healthy(server: &Server) -> bool {
-    agent()
+    http()
         .get(format!("{}/healthz", server.url))
         .call()
         .is_ok_and(|r| r.status() == 200)

@@ -2,18 +2,11 @@
 //! its content hash, survives a restart, and is listed with the
 //! built-ins; a bad upload stores nothing.
 
-use footfall_tests::{data_path, scratch_dir, Server};
+use footfall_tests::{data_path, http, scratch_dir, Server};
 use serde_json::Value;
 
-fn agent() -> ureq::Agent {
-    ureq::Agent::config_builder()
-        .http_status_as_error(false)
-        .build()
-        .into()
-}
-
 fn upload(server: &Server, name: &str, body: &[u8]) -> (u16, Value) {
-    let mut r = agent()
+    let mut r = http()
         .post(format!("{}/api/v1/models", server.url))
         .query("name", name)
         .send(body)
@@ -23,7 +16,7 @@ fn upload(server: &Server, name: &str, body: &[u8]) -> (u16, Value) {
 }
 
 fn list(server: &Server) -> Vec<Value> {
-    let mut r = agent()
+    let mut r = http()
         .get(format!("{}/api/v1/models", server.url))
         .call()
         .expect("request");

@@ -324,3 +324,102 @@ impl Meter {
         }
     }
 }
+
+/// Limits a run should stay within: the acceptance bars the project holds
+/// the solver to (lengths in mm at a 0.9 m leg, like [`Metrics`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Bars {
+    pub skate_mm: f32,
+    pub penetration_mm: f32,
+    pub float_mm: f32,
+    /// Checked only where fidelity applies (flat ground, native speed).
+    pub fidelity_deg: f32,
+    pub reach_fail_pct: f32,
+}
+
+impl Default for Bars {
+    fn default() -> Self {
+        Self {
+            skate_mm: 1.0,
+            penetration_mm: 5.0,
+            float_mm: 5.0,
+            fidelity_deg: 1.0,
+            reach_fail_pct: 1.0,
+        }
+    }
+}
+
+impl Metrics {
+    /// What exceeds `bars`, one line each ("skate 1.234 mm > 1"); empty
+    /// when every bar is met. A value that is not a number never passes.
+    pub fn violations(&self, bars: &Bars) -> Vec<String> {
+        let within = |x: f32, bar: f32| x.partial_cmp(&bar).is_some_and(|o| o.is_le());
+        let mut out = Vec::new();
+        let mut check = |what: &str, x: f32, bar: f32, unit: &str| {
+            if !within(x, bar) {
+                out.push(format!("{what} {x:.3}{unit} > {bar}"));
+            }
+        };
+        check("skate", self.skate_mm, bars.skate_mm, " mm");
+        check(
+            "penetration",
+            self.penetration_mm,
+            bars.penetration_mm,
+            " mm",
+        );
+        check("float", self.float_mm, bars.float_mm, " mm");
+        if let Some(f) = self.fidelity_deg {
+            check("fidelity", f, bars.fidelity_deg, "°");
+        }
+        check(
+            "reach failures",
+            self.reach_fail_pct,
+            bars.reach_fail_pct,
+            " %",
+        );
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn metrics() -> Metrics {
+        Metrics {
+            skate_mm: 0.5,
+            penetration_mm: 1.0,
+            float_mm: 0.0,
+            fidelity_deg: Some(0.3),
+            pop_deg: 40.0,
+            reach_fail_pct: 0.0,
+            solve_us: 0.0,
+            planted_phases: 10,
+            ticks: 100,
+            deepest_at: None,
+            skate_at: None,
+            pop_at: None,
+        }
+    }
+
+    #[test]
+    fn bars_name_what_exceeds_them_and_nan_never_passes() {
+        let bars = Bars::default();
+        assert!(metrics().violations(&bars).is_empty());
+        let m = Metrics {
+            skate_mm: 1.5,
+            fidelity_deg: Some(f32::NAN),
+            ..metrics()
+        };
+        let v = m.violations(&bars);
+        assert_eq!(v.len(), 2, "{v:?}");
+        assert!(v[0].starts_with("skate 1.500 mm > 1"), "{v:?}");
+        assert!(v[1].starts_with("fidelity"), "{v:?}");
+        // Fidelity only counts where it applies.
+        let m = Metrics {
+            fidelity_deg: None,
+            ..metrics()
+        };
+        assert!(m.violations(&bars).is_empty());
+    }
+}

@@ -13,7 +13,7 @@ mod metrics;
 mod scenario;
 
 pub use driver::{Command, Driver, Script, UpField};
-pub use metrics::{Meter, Metrics, Where};
+pub use metrics::{Bars, Meter, Metrics, Where};
 pub use scenario::{build, Run, Scale, ScenarioName};
 
 use crate::{
