@@ -40,6 +40,12 @@ pub fn cyclic_mean(times: impl IntoIterator<Item = f32>) -> Option<f32> {
     Some(cyclic(s.atan2(c) / std::f32::consts::TAU))
 }
 
+/// The rotation part of a joint's matrix (unit; scale and translation
+/// dropped).
+pub fn rotation_of(m: &glam::Affine3A) -> Quat {
+    m.to_scale_rotation_translation().1.normalize()
+}
+
 /// The shortest rotation taking unit vector `from` to unit vector `to`,
 /// accurate for tiny angles too. (`glam::Quat::from_rotation_arc` returns
 /// the identity below about 1.4 milliradians, which leaves an IK target

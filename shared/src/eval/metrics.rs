@@ -210,7 +210,7 @@ impl Meter {
             if view.phase == LegPhase::Planted {
                 // The foot base (SPEC 2.6) with the stance foot vector
                 // turned as the solved foot is turned from the raw one.
-                let rot = |m: &glam::Affine3A| m.to_scale_rotation_translation().1.normalize();
+                let rot = crate::math::rotation_of;
                 let turn = ch.root_orientation
                     * rot(ms.get(leg.ankle as usize))
                     * rot(ch.animated_space().get(leg.ankle as usize)).inverse();

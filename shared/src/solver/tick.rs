@@ -209,24 +209,32 @@ fn weights_and_duration(loco: &Locomotion, ch: &mut Character, f: &Frame) {
     let native = loco.motions.native_cycle(&ch.weights);
     let motion_in = BlendMotionInput::from_vectors(f.flat_v, f.up * f.angular, f.accel);
     ch.cycle_duration = loco.rules.cycle_duration(native, motion_in);
+    // Up or down a steep slope the legs cannot rise or drop a whole
+    // level stride's height in one step: the cadence rises so that the
+    // height gained per cycle stays within what a leg can take.
+    let floor = MIN_CYCLE_FRACTION / native.frequency_hz;
+    let rise = f.flat_v.length() * ch.climb.abs();
+    cap_cadence(
+        &mut ch.cycle_duration,
+        MAX_RISE * loco.leg_length,
+        rise,
+        floor,
+    );
     // Sideways the legs cannot stride as far as forwards: moving across
     // the cycles' directions (strafing with only forward and backward
     // cycles), the cadence rises so that each foot steps no further
     // sideways per cycle than the legs reach.
-    // Up or down a steep slope the legs cannot rise or drop a whole
-    // level stride's height in one step: the cadence rises so that the
-    // height gained per cycle stays within what a leg can take.
-    let rise = f.flat_v.length() * ch.climb.abs();
-    if rise > 1e-6 && native.frequency_hz > 0.0 {
-        let limit = MAX_RISE * loco.leg_length / rise;
-        let floor = MIN_CYCLE_FRACTION / native.frequency_hz;
-        ch.cycle_duration = ch.cycle_duration.min(limit.max(floor));
-    }
     let lateral = local_v.x.abs();
-    if lateral > 1e-6 && native.frequency_hz > 0.0 {
-        let limit = loco.lateral_stride / lateral;
-        let floor = MIN_CYCLE_FRACTION / native.frequency_hz;
-        ch.cycle_duration = ch.cycle_duration.min(limit.max(floor));
+    cap_cadence(&mut ch.cycle_duration, loco.lateral_stride, lateral, floor);
+}
+
+/// Shortens `duration` so that a cycle covers no more than `most` at
+/// `speed` (a distance per cycle the legs can take), but not below `floor`.
+/// Nothing to do when not moving, or when no cycle has weight (`floor`
+/// is then not finite).
+fn cap_cadence(duration: &mut f32, most: f32, speed: f32, floor: f32) {
+    if speed > 1e-6 && floor.is_finite() {
+        *duration = duration.min((most / speed).max(floor));
     }
 }
 
@@ -747,11 +755,6 @@ fn flight_hang(ms: &crate::ModelSpace, leg: &crate::Leg, foot: Vec3) -> f32 {
     (base.y - heel.y.min(toe.y)).max(0.0)
 }
 
-fn rotation(m: &Affine3A) -> Quat {
-    let (_, r, _) = m.to_scale_rotation_translation();
-    r.normalize()
-}
-
 /// Where the character stands this tick, for the leg solves.
 #[derive(Clone, Copy)]
 struct Placement {
@@ -884,14 +887,15 @@ fn solve_leg(loco: &Locomotion, ch: &mut Character, l: usize, leg: &crate::Leg, 
         sk.parent(j).map_or(Affine3A::IDENTITY, |p| carried(ch, p))
     };
     for (i, &j) in leg.chain.iter().enumerate().take(m - 1) {
-        let new = (ch.chain_rot[i] * rotation(ms.get(j as usize))).normalize();
-        let parent = rotation(&parent_of(ch, j));
+        let new = (ch.chain_rot[i] * crate::math::rotation_of(ms.get(j as usize))).normalize();
+        let parent = crate::math::rotation_of(&parent_of(ch, j));
         ch.pose[j as usize].rotation = (parent.inverse() * new).normalize();
     }
     // The foot: its animated orientation turned by the tilt.
-    let foot_new = (tilt * rotation(ankle_m)).normalize();
+    let foot_new = (tilt * crate::math::rotation_of(ankle_m)).normalize();
     let p = parent_of(ch, leg.ankle);
-    ch.pose[leg.ankle as usize].rotation = (rotation(&p).inverse() * foot_new).normalize();
+    ch.pose[leg.ankle as usize].rotation =
+        (crate::math::rotation_of(&p).inverse() * foot_new).normalize();
     if leg.separate_foot() {
         ch.pose[leg.ankle as usize].translation = p.inverse().transform_point3(target);
     }
