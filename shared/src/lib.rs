@@ -17,6 +17,8 @@
 //! - run time: [`blend`] (SPEC §3), [`footstep`] (4.1–4.2), [`step_path`]
 //!   (4.3), [`ik`] (4.4–4.5), [`body`] (4.7), [`params`] (4.8), on the
 //!   [`terrain`] they stand on.
+//! - around the solver: [`world`] (terrain presets, controllers, movers:
+//!   the game the server and the browser both run).
 //! - [`math`]: cyclic time and projections.
 
 pub mod analysis;
@@ -41,6 +43,7 @@ pub mod solver;
 pub mod step_path;
 pub mod terrain;
 mod transform;
+pub mod world;
 
 pub use clip::{Clip, Interpolation, Property, Track, Wrap};
 pub use error::Error;

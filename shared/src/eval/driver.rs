@@ -4,32 +4,15 @@
 //! root's position on the ground, its orientation with up along the
 //! ground's up, the velocity from successive positions, the turn rate.
 //!
-//! Like a real controller it does not snap the root to every stair edge:
-//! the root's height is the mean ground height over a stride-long window
-//! along the direction of travel (exact on planes and slopes, a ramp on
-//! stairs). Its velocity changes no faster than a set acceleration.
+//! The moving itself (acceleration, following the ground, up along the
+//! up field) is [`Mover`]'s, the same one the server's worlds use.
+
+pub use crate::world::UpField;
 
 use crate::solver::Input;
-use crate::terrain::{Ground, Ray};
+use crate::terrain::Ground;
+use crate::world::Mover;
 use glam::{Quat, Vec3};
-
-/// Which way is up at a point.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum UpField {
-    /// The same everywhere (unit).
-    Fixed(Vec3),
-    /// Away from a centre (a planet).
-    Radial(Vec3),
-}
-
-impl UpField {
-    pub fn at(&self, p: Vec3) -> Vec3 {
-        match *self {
-            UpField::Fixed(up) => up,
-            UpField::Radial(c) => (p - c).normalize_or(Vec3::Y),
-        }
-    }
-}
 
 /// One scripted command.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -129,42 +112,28 @@ impl Script {
     }
 }
 
-/// Acceleration of the controller in leg lengths per second²: a human
-/// (0.9 m legs) reaches a 1.4 m/s walk in about a third of a second.
-const ACCELERATION: f32 = 4.5;
-
 /// The controller's state while it follows a script.
 pub struct Driver<'a> {
     script: &'a Script,
     ground: &'a dyn Ground,
     up: UpField,
     time: f32,
-    position: Vec3,
-    orientation: Quat,
-    /// Current velocity, character space.
-    local_v: Vec3,
+    mover: Mover,
 }
 
 impl<'a> Driver<'a> {
     pub fn new(script: &'a Script, ground: &'a dyn Ground, up: UpField) -> Self {
-        let mut d = Self {
+        let mut mover = Mover::new(script.start, script.heading, script.leg, ground, up);
+        if script.flying {
+            mover.local_velocity = script.command_at(0.0).0;
+        }
+        Self {
             script,
             ground,
             up,
             time: 0.0,
-            position: script.start,
-            orientation: script.heading.normalize(),
-            local_v: if script.flying {
-                script.command_at(0.0).0
-            } else {
-                Vec3::ZERO
-            },
-        };
-        let u = up.at(d.position);
-        d.orientation =
-            (crate::math::rotation_arc(d.orientation * Vec3::Y, u) * d.orientation).normalize();
-        d.position = d.rooted(d.position, u, d.orientation * Vec3::Z);
-        d
+            mover,
+        }
     }
 
     pub fn time(&self) -> f32 {
@@ -177,67 +146,16 @@ impl<'a> Driver<'a> {
 
     /// Where the controller stands now, as the first tick's input.
     pub fn input(&self, dt: f32) -> Input {
-        Input {
-            position: self.position,
-            orientation: self.orientation,
-            velocity: self.orientation * self.local_v,
-            angular_speed: self.script.command_at(self.time).1,
-            dt,
-        }
+        self.mover.input(self.script.command_at(self.time).1, dt)
     }
 
     /// Advances by `dt` and returns the solver's input for the new
     /// moment.
     pub fn step(&mut self, dt: f32) -> Input {
         let (want, turn) = self.script.command_at(self.time);
-        let max = ACCELERATION * self.script.leg * dt;
-        self.local_v += (want - self.local_v).clamp_length_max(max);
-        let up = self.orientation * Vec3::Y;
-        self.orientation = (Quat::from_axis_angle(up, turn * dt) * self.orientation).normalize();
-        let guess = self.position + self.orientation * self.local_v * dt;
-        let new_up = self.up.at(guess);
-        self.orientation = (crate::math::rotation_arc(up, new_up) * self.orientation).normalize();
-        let travel = self.orientation * self.local_v;
-        let forward = if travel.length_squared() > 1e-12 {
-            travel.normalize()
-        } else {
-            self.orientation * Vec3::Z
-        };
-        let next = self.rooted(guess, new_up, forward);
-        let velocity = if dt > 0.0 {
-            (next - self.position) / dt
-        } else {
-            Vec3::ZERO
-        };
-        self.position = next;
+        let input = self.mover.step(self.ground, self.up, want, turn, dt);
         self.time += dt;
-        Input {
-            position: next,
-            orientation: self.orientation,
-            velocity,
-            angular_speed: turn,
-            dt,
-        }
-    }
-
-    /// `p` moved along `up` to the mean ground height over a window of
-    /// one leg length along `forward`.
-    fn rooted(&self, p: Vec3, up: Vec3, forward: Vec3) -> Vec3 {
-        let l = self.script.leg;
-        let (mut sum, mut n) = (0.0f32, 0);
-        for k in -2..=2 {
-            let q = p + forward * (k as f32 * 0.25 * l);
-            let ray = Ray::new(q + up * 2.0 * l, -up, 6.0 * l);
-            if let Some(hit) = self.ground.raycast(&ray) {
-                sum += (hit.point - p).dot(up);
-                n += 1;
-            }
-        }
-        if n == 0 {
-            p
-        } else {
-            p + up * (sum / n as f32)
-        }
+        input
     }
 }
 
@@ -281,7 +199,7 @@ mod tests {
             let up = i.orientation * Vec3::Y;
             assert!(up.angle_between(i.position - c) < 1e-3);
         }
-        assert!((d.position - Vec3::ZERO).length() > 5.0);
+        assert!((d.mover.position - Vec3::ZERO).length() > 5.0);
     }
 
     #[test]

@@ -1,0 +1,231 @@
+//! A world: terrain, the character assets in it and the characters
+//! walking on it, each moved by its controller and animated by the solver.
+//!
+//! This is the game around the solver, kept here (pure, deterministic,
+//! no threads) so that the server's authoritative worlds, the browser's
+//! offline world and its prediction of the visitor's own character all
+//! run the same code: from the same start and the same inputs they reach
+//! the same state bit for bit.
+//!
+//! A tick is two stages with explicit inputs and outputs:
+//! [`World::move_agents`] (controllers and movers, cheap, in order) then
+//! one [`solve`] per agent (independent of each other, so a server may run
+//! them on several cores; [`World::parts_mut`] hands out what they need).
+
+pub mod controller;
+pub mod demo;
+pub mod mover;
+pub mod terrain;
+
+pub use controller::{Controller, Path, PlayerInput, Steering, Wander};
+pub use mover::{Mover, UpField};
+pub use terrain::TerrainSpec;
+
+use crate::solver::{tick, Character, Input, Locomotion};
+use crate::terrain::Ground;
+use crate::Error;
+use glam::{Quat, Vec3};
+use std::sync::Arc;
+
+/// The most characters one world holds.
+pub const MAX_AGENTS: usize = 10_000;
+
+/// One character in a world.
+#[derive(Clone, Debug)]
+pub struct Agent {
+    /// Unique in its world, never reused.
+    pub id: u32,
+    /// Index into [`World::models`].
+    pub model: usize,
+    pub controller: Controller,
+    pub mover: Mover,
+    pub character: Character,
+    /// The solver's input of the last move.
+    pub input: Input,
+}
+
+/// Terrain, assets and characters.
+pub struct World {
+    terrain: TerrainSpec,
+    ground: Box<dyn Ground>,
+    up: UpField,
+    models: Vec<Arc<Locomotion>>,
+    agents: Vec<Agent>,
+    next_id: u32,
+    tick: u64,
+}
+
+impl World {
+    pub fn new(terrain: TerrainSpec) -> Result<Self, Error> {
+        let (ground, up) = terrain.build()?;
+        Ok(Self {
+            terrain,
+            ground,
+            up,
+            models: Vec::new(),
+            agents: Vec::new(),
+            next_id: 1,
+            tick: 0,
+        })
+    }
+
+    pub fn terrain(&self) -> &TerrainSpec {
+        &self.terrain
+    }
+
+    pub fn ground(&self) -> &dyn Ground {
+        self.ground.as_ref()
+    }
+
+    pub fn up(&self) -> UpField {
+        self.up
+    }
+
+    /// Ticks stepped so far.
+    pub fn tick(&self) -> u64 {
+        self.tick
+    }
+
+    pub fn models(&self) -> &[Arc<Locomotion>] {
+        &self.models
+    }
+
+    /// The slot of `loco`, adding it if it is new (the same `Arc` is one
+    /// slot).
+    pub fn add_model(&mut self, loco: Arc<Locomotion>) -> usize {
+        if let Some(i) = self.models.iter().position(|m| Arc::ptr_eq(m, &loco)) {
+            return i;
+        }
+        self.models.push(loco);
+        self.models.len() - 1
+    }
+
+    /// The characters, in order of id.
+    pub fn agents(&self) -> &[Agent] {
+        &self.agents
+    }
+
+    pub fn agent(&self, id: u32) -> Option<&Agent> {
+        self.agents
+            .binary_search_by_key(&id, |a| a.id)
+            .ok()
+            .map(|i| &self.agents[i])
+    }
+
+    pub fn agent_mut(&mut self, id: u32) -> Option<&mut Agent> {
+        self.agents
+            .binary_search_by_key(&id, |a| a.id)
+            .ok()
+            .map(|i| &mut self.agents[i])
+    }
+
+    /// Places a character of model slot `model` at `position` (moved onto
+    /// the ground), facing `heading`, standing. Returns its id.
+    pub fn spawn(
+        &mut self,
+        model: usize,
+        position: Vec3,
+        heading: Quat,
+        controller: Controller,
+    ) -> Result<u32, Error> {
+        let loco = self.models.get(model).ok_or_else(|| {
+            Error::invalid(format!(
+                "no model slot {model} (the world has {})",
+                self.models.len()
+            ))
+        })?;
+        if self.agents.len() >= MAX_AGENTS {
+            return Err(Error::invalid(format!(
+                "a world holds at most {MAX_AGENTS} characters"
+            )));
+        }
+        if !(position.is_finite() && heading.is_finite()) {
+            return Err(Error::invalid(format!(
+                "a character's position and heading must be finite, got {position} and {heading}"
+            )));
+        }
+        let mover = Mover::new(
+            position,
+            heading,
+            loco.leg_length,
+            self.ground.as_ref(),
+            self.up,
+        );
+        let character = Character::new(loco)?;
+        let id = self.next_id;
+        self.next_id = self
+            .next_id
+            .checked_add(1)
+            .ok_or_else(|| Error::invalid("character ids are exhausted"))?;
+        let input = mover.input(0.0, 0.0);
+        self.agents.push(Agent {
+            id,
+            model,
+            controller,
+            mover,
+            character,
+            input,
+        });
+        Ok(id)
+    }
+
+    /// Removes character `id`; false if there is none.
+    pub fn remove(&mut self, id: u32) -> bool {
+        match self.agents.binary_search_by_key(&id, |a| a.id) {
+            Ok(i) => {
+                self.agents.remove(i);
+                true
+            }
+            Err(_) => false,
+        }
+    }
+
+    /// Sets a player character's input (clamped to what it can do).
+    pub fn set_input(&mut self, id: u32, input: PlayerInput) -> Result<(), Error> {
+        let legs: Vec<f32> = self.models.iter().map(|m| m.leg_length).collect();
+        let agent = self
+            .agent_mut(id)
+            .ok_or_else(|| Error::invalid(format!("no character {id}")))?;
+        match &mut agent.controller {
+            Controller::Player(p) => {
+                *p = input.clamped(legs[agent.model]);
+                Ok(())
+            }
+            other => Err(Error::invalid(format!(
+                "character {id} is driven by its '{}' controller, not by a player",
+                other.kind()
+            ))),
+        }
+    }
+
+    /// Stage one of a tick: every controller decides, every mover moves.
+    pub fn move_agents(&mut self, dt: f32) {
+        let ground = self.ground.as_ref();
+        for a in &mut self.agents {
+            let (want, turn) = a.controller.desire(&a.mover, dt);
+            a.input = a.mover.step(ground, self.up, want, turn, dt);
+        }
+        self.tick += 1;
+    }
+
+    /// What stage two needs, split so agents can be solved in parallel.
+    pub fn parts_mut(&mut self) -> (&[Arc<Locomotion>], &dyn Ground, &mut [Agent]) {
+        (&self.models, self.ground.as_ref(), &mut self.agents)
+    }
+
+    /// A whole tick on one thread: move, then solve every agent.
+    pub fn step(&mut self, dt: f32) {
+        self.move_agents(dt);
+        let (models, ground, agents) = self.parts_mut();
+        for a in agents {
+            solve(models, ground, a);
+        }
+    }
+}
+
+/// Stage two for one agent: the solver's tick on its last move.
+pub fn solve(models: &[Arc<Locomotion>], ground: &dyn Ground, agent: &mut Agent) {
+    if let Some(loco) = models.get(agent.model) {
+        tick(loco, &mut agent.character, &agent.input, ground);
+    }
+}
