@@ -3,7 +3,8 @@
 //! One node per joint with its rest TRS, one skin per [`Skin`](crate::Skin), one mesh per
 //! [`Mesh`](crate::Mesh), one animation per [`Clip`](crate::Clip) with each track's keys and
 //! interpolation as they are, so importing the result samples the same
-//! poses. Pure: returns bytes, writes nothing.
+//! poses. Pure: returns bytes, writes nothing. [`to_glb_with`] takes what
+//! a [`Model`] cannot say ([`Options`]).
 
 use crate::{Attachment, Error, Interpolation, Model, Property};
 use gltf::json::{
@@ -107,8 +108,32 @@ impl Bin {
     }
 }
 
+/// What the file should say beyond the [`Model`] itself.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Options {
+    /// Materials (indices into `Model::materials`) drawn from both sides:
+    /// a terrain or level mesh is a surface, not a closed solid, and its
+    /// triangles need not all wind towards the viewer.
+    pub double_sided: Vec<usize>,
+}
+
 /// Serialises `model` as GLB bytes.
 pub fn to_glb(model: &Model) -> Result<Vec<u8>, Error> {
+    to_glb_with(model, &Options::default())
+}
+
+/// Serialises `model` as GLB bytes, with `options`.
+pub fn to_glb_with(model: &Model, options: &Options) -> Result<Vec<u8>, Error> {
+    if let Some(&bad) = options
+        .double_sided
+        .iter()
+        .find(|&&m| m >= model.materials.len())
+    {
+        return Err(Error::invalid(format!(
+            "material {bad} is to be double-sided, but there are {}",
+            model.materials.len()
+        )));
+    }
     let mut bin = Bin {
         data: Vec::new(),
         root: json::Root::default(),
@@ -162,6 +187,9 @@ pub fn to_glb(model: &Model) -> Result<Vec<u8>, Error> {
     }
 
     write_images_and_materials(model, &mut bin);
+    for &m in &options.double_sided {
+        bin.root.materials[m].double_sided = true;
+    }
     write_meshes(model, &mut bin, &mut scene_roots)?;
     write_animations(model, &mut bin);
 
@@ -286,7 +314,8 @@ fn write_meshes(
                 let node = json::Node {
                     name: m.name.clone(),
                     mesh: Some(mesh),
-                    matrix: Some(mat.to_cols_array()),
+                    // Identity is the default; writing it is noise.
+                    matrix: (mat != glam::Mat4::IDENTITY).then(|| mat.to_cols_array()),
                     ..Default::default()
                 };
                 scene_roots.push(bin.root.push(node));

@@ -2,7 +2,8 @@
 //! mesh. The nearest hit wins; on an exact tie the earlier member wins, so
 //! the answer never depends on anything but the order given.
 
-use super::{safe_inverse, Aabb, Ground, Hit, Ray};
+use super::{safe_inverse, Aabb, Ground, Hit, Ray, Tessellation};
+use crate::Error;
 
 #[derive(Default)]
 pub struct Compound {
@@ -64,6 +65,16 @@ impl Ground for Compound {
             .iter()
             .fold(Aabb::EMPTY, |acc, (b, _)| acc.union(b))
     }
+
+    /// Every member's tessellation, in order (a member that has none makes
+    /// the whole fail: a drawing with a hole would mislead).
+    fn tessellate(&self, region: &Aabb, tolerance: f32) -> Result<Tessellation, Error> {
+        let mut out = Tessellation::default();
+        for (_, g) in &self.parts {
+            out.append(g.tessellate(region, tolerance)?)?;
+        }
+        Ok(out)
+    }
 }
 
 #[cfg(test)]
@@ -93,5 +104,13 @@ mod tests {
             .is_none());
         assert!(Compound::new().raycast(&down(0.0)).is_none());
         assert!(Compound::new().bounds().is_empty());
+        let region = crate::terrain::Aabb::new(Vec3::splat(-2.0), Vec3::splat(2.0));
+        let t = c.tessellate(&region, 1e-2).unwrap();
+        let floor = Plane::horizontal(0.0)
+            .unwrap()
+            .tessellate(&region, 1e-2)
+            .unwrap();
+        assert!(t.triangle_count() > floor.triangle_count());
+        assert_eq!(t.positions[..4], floor.positions[..]);
     }
 }

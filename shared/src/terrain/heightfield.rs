@@ -16,7 +16,10 @@
 //! face (normal along the face's axis). Outside the grid there is no
 //! ground.
 
-use super::{Aabb, Ground, Hit, Ray, TriMesh};
+use super::{
+    tessellation::{check_budget, check_request},
+    Aabb, Ground, Hit, Ray, Tessellation, TriMesh,
+};
 use crate::Error;
 use glam::{DVec3, Vec2, Vec3};
 
@@ -514,6 +517,81 @@ impl Ground for Heightfield {
             Vec3::new(far.x, self.max_h, far.y),
         )
     }
+
+    /// The cells under the region (in x/z), each split into k × k
+    /// sub-cells of two triangles with their corners on the bilinear
+    /// surface. Two triangles over a bilinear patch h = a + b·u + c·v +
+    /// d·u·v stray at most |d| / 4 from it, and a sub-cell's twist is
+    /// d / k², so k = ⌈√(max |d| / 4 tolerance)⌉ over the cells drawn.
+    /// The slab's sides and bottom are left out: nothing stands on them.
+    fn tessellate(&self, region: &Aabb, tolerance: f32) -> Result<Tessellation, Error> {
+        check_request(region, tolerance)?;
+        let cell = self.cell as f64;
+        let range = |lo: f32, hi: f32, origin: f32, cells: usize| -> Option<(usize, usize)> {
+            let a = ((lo - origin) as f64 / cell).floor();
+            let b = ((hi - origin) as f64 / cell).ceil();
+            if b < 0.0 || a > cells as f64 {
+                return None;
+            }
+            let a = a.max(0.0) as usize;
+            let b = (b.min(cells as f64) as usize).max(a + 1).min(cells);
+            (a < b).then_some((a, b))
+        };
+        let (Some((x0, x1)), Some((z0, z1))) = (
+            range(region.min.x, region.max.x, self.origin.x, self.nx - 1),
+            range(region.min.z, region.max.z, self.origin.y, self.nz - 1),
+        ) else {
+            return Ok(Tessellation::default());
+        };
+        let mut twist = 0.0f64;
+        for iz in z0..z1 {
+            for ix in x0..x1 {
+                twist = twist.max(self.patch(ix, iz)[3].abs());
+            }
+        }
+        let k = (twist / (4.0 * tolerance as f64)).sqrt().ceil().max(1.0);
+        let (cx, cz) = (x1 - x0, z1 - z0);
+        let triangles = (cx * cz) as f64 * k * k * 2.0;
+        check_budget(triangles.min(usize::MAX as f64) as usize)?;
+        let k = k as usize;
+        let (vx, vz) = (cx * k + 1, cz * k + 1);
+        let mut out = Tessellation {
+            positions: Vec::with_capacity(vx * vz),
+            normals: Vec::with_capacity(vx * vz),
+            indices: Vec::with_capacity(triangles as usize * 3),
+        };
+        // Fine grid point g (0..=cells·k) → its cell and the local
+        // coordinate in it; every vertex is computed once, from one cell,
+        // so neighbouring cells share it exactly.
+        let split = |g: usize, cells: usize| {
+            let c = (g / k).min(cells - 1);
+            (c, (g - c * k) as f64 / k as f64)
+        };
+        for gz in 0..vz {
+            let (cj, v) = split(gz, cz);
+            for gx in 0..vx {
+                let (ci, u) = split(gx, cx);
+                let (ix, iz) = (x0 + ci, z0 + cj);
+                let [a, b, c, d] = self.patch(ix, iz);
+                let p = Vec3::new(
+                    (self.origin.x as f64 + (ix as f64 + u) * cell) as f32,
+                    (a + b * u + c * v + d * u * v) as f32,
+                    (self.origin.y as f64 + (iz as f64 + v) * cell) as f32,
+                );
+                out.vertex(p, self.patch_normal(ix, iz, u, v));
+            }
+        }
+        for gz in 0..vz - 1 {
+            for gx in 0..vx - 1 {
+                // As `to_mesh`: counter-clockwise seen from above.
+                let i = (gz * vx + gx) as u32;
+                let (r, d, rd) = (i + 1, i + vx as u32, i + vx as u32 + 1);
+                out.triangle(i, d, rd);
+                out.triangle(i, rd, r);
+            }
+        }
+        Ok(out)
+    }
 }
 
 fn check_size(nx: usize, nz: usize) -> Result<(), Error> {
@@ -567,6 +645,57 @@ mod tests {
 
     fn down(hf: &Heightfield, x: f32, z: f32) -> Option<Hit> {
         hf.raycast(&Ray::new(Vec3::new(x, 50.0, z), Vec3::NEG_Y, 100.0))
+    }
+
+    #[test]
+    fn tessellation_follows_the_bilinear_surface_within_tolerance() {
+        let hf = Heightfield::rough(7, 40, 0.25, 0.2).unwrap();
+        let region = Aabb::new(Vec3::new(-2.0, -1.0, -3.0), Vec3::new(1.5, 1.0, 2.0));
+        let tol = 5e-4;
+        let t = hf.tessellate(&region, tol).unwrap();
+        let mesh = t.to_trimesh().unwrap();
+        // The field starts at −4.875: the region touches cells 11..26 in x
+        // and 7..28 in z, each split into more than two triangles.
+        let cells = 15 * 21;
+        assert!(t.triangle_count() > 2 * cells, "{}", t.triangle_count());
+        assert_eq!(t.triangle_count() % (2 * cells), 0);
+        let mut worst = 0.0f32;
+        for iz in 0..=200 {
+            for ix in 0..=140 {
+                let (x, z) = (-2.0 + ix as f32 * 0.025, -3.0 + iz as f32 * 0.025);
+                let ray = Ray::new(Vec3::new(x, 5.0, z), Vec3::NEG_Y, 10.0);
+                let drawn = mesh.raycast(&ray).expect("the region is covered").point.y;
+                worst = worst.max((drawn - hf.height(x, z).unwrap()).abs());
+            }
+        }
+        assert!(worst <= tol, "{worst}");
+        // The plain two triangles per cell would not have been enough.
+        let coarse = hf.to_mesh().unwrap();
+        let mut coarse_worst = 0.0f32;
+        for iz in 0..=200 {
+            for ix in 0..=140 {
+                let (x, z) = (-2.0 + ix as f32 * 0.025, -3.0 + iz as f32 * 0.025);
+                let ray = Ray::new(Vec3::new(x, 5.0, z), Vec3::NEG_Y, 10.0);
+                let y = coarse.raycast(&ray).unwrap().point.y;
+                coarse_worst = coarse_worst.max((y - hf.height(x, z).unwrap()).abs());
+            }
+        }
+        assert!(coarse_worst > tol, "{coarse_worst}");
+        for (tri, n) in t.indices.chunks_exact(3).zip(0..) {
+            let [a, b, c] = [0, 1, 2].map(|k| t.positions[tri[k] as usize]);
+            assert!((b - a).cross(c - a).y > 0.0, "triangle {n} faces up");
+        }
+        assert!(t
+            .normals
+            .iter()
+            .all(|n| (n.length() - 1.0).abs() < 1e-5 && n.y > 0.0));
+        // Outside the grid: nothing to draw.
+        let away = Aabb::new(Vec3::splat(100.0), Vec3::splat(101.0));
+        assert!(hf.tessellate(&away, tol).unwrap().is_empty());
+        assert!(
+            hf.tessellate(&region, 1e-12).is_err(),
+            "over the triangle budget"
+        );
     }
 
     #[test]

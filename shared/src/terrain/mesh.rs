@@ -8,7 +8,11 @@
 //! BVH and in [`TriMesh::raycast_brute`], so the two agree exactly.
 
 use super::bvh::Bvh;
-use super::{safe_inverse, Aabb, Ground, Hit, Ray};
+use super::{
+    safe_inverse,
+    tessellation::{check_request, overlaps},
+    Aabb, Ground, Hit, Ray, Tessellation,
+};
 use crate::Error;
 use glam::Vec3;
 
@@ -140,6 +144,14 @@ impl TriMesh {
         self.tris.is_empty()
     }
 
+    /// The (non-degenerate) triangles' corners, in storage order, with
+    /// their unit normals (the winding's, `(b − a) × (c − a)`).
+    pub fn triangles(&self) -> impl Iterator<Item = ([Vec3; 3], Vec3)> + '_ {
+        self.tris
+            .iter()
+            .map(|t| ([t.v0, t.v0 + t.e1, t.v0 + t.e2], t.normal))
+    }
+
     /// Depth of the BVH (for tests and diagnostics).
     pub fn bvh_depth(&self) -> usize {
         self.bvh.depth()
@@ -223,6 +235,23 @@ impl Ground for TriMesh {
     fn bounds(&self) -> Aabb {
         self.bounds
     }
+
+    /// The triangles themselves (exact), those whose box meets the region,
+    /// three vertices each with the face normal: stair edges and crate
+    /// corners stay sharp when drawn.
+    fn tessellate(&self, region: &Aabb, tolerance: f32) -> Result<Tessellation, Error> {
+        check_request(region, tolerance)?;
+        let mut out = Tessellation::default();
+        for (corners, normal) in self.triangles() {
+            let mut b = Aabb::EMPTY;
+            corners.iter().for_each(|&p| b.grow(p));
+            if overlaps(&b, region) {
+                let [a, b, c] = corners.map(|p| out.vertex(p, normal));
+                out.triangle(a, b, c);
+            }
+        }
+        Ok(out)
+    }
 }
 
 #[cfg(test)]
@@ -274,6 +303,28 @@ mod tests {
         assert!(m
             .raycast(&Ray::new(Vec3::new(3.0, 5.0, 0.0), Vec3::NEG_Y, 10.0))
             .is_none());
+    }
+
+    #[test]
+    fn mesh_tessellation_is_its_triangles_in_the_region() {
+        let mut tris = quad(0.0).to_vec();
+        tris.extend(quad(1.0).map(|t| t.map(|p| p + Vec3::X * 5.0)));
+        let m = TriMesh::from_triangles(&tris).unwrap();
+        let near = Aabb::new(Vec3::splat(-2.0), Vec3::splat(2.0));
+        let t = m.tessellate(&near, 1e-3).unwrap();
+        assert_eq!(t.triangle_count(), 2);
+        // The normals follow the winding (this quad's faces down).
+        for tri in t.indices.chunks_exact(3) {
+            let [a, b, c] = [0, 1, 2].map(|k| t.positions[tri[k] as usize]);
+            let n = (b - a).cross(c - a).normalize();
+            assert!(tri.iter().all(|&k| t.normals[k as usize] == n));
+        }
+        let everything = Aabb::new(Vec3::splat(-10.0), Vec3::splat(10.0));
+        let t = m.tessellate(&everything, 1e-3).unwrap();
+        assert_eq!(t.triangle_count(), 4);
+        let again = t.to_trimesh().unwrap();
+        let ray = Ray::new(Vec3::new(5.3, 5.0, 0.2), Vec3::NEG_Y, 10.0);
+        assert_eq!(again.raycast(&ray), m.raycast(&ray));
     }
 
     #[test]

@@ -8,7 +8,9 @@
 //! Implementations, one per file: [`Plane`], [`Heightfield`] (bilinear,
 //! exact), [`TriMesh`] (with a [`bvh`] and glTF levels in [`level`]),
 //! analytic [`Sphere`] and builders for test scenes in [`shapes`], and a
-//! [`Compound`] that combines several grounds.
+//! [`Compound`] that combines several grounds. Each can also turn itself
+//! into triangles over a region ([`Ground::tessellate`], [`Tessellation`])
+//! for drawing and export.
 //!
 //! Everything is deterministic (no randomness except seeded, no hash-map
 //! order) and never panics: degenerate rays (zero or NaN direction, NaN
@@ -23,13 +25,16 @@ mod mesh;
 mod plane;
 pub mod shapes;
 mod sphere;
+mod tessellation;
 
 pub use compound::Compound;
 pub use heightfield::{Heightfield, MAX_SIDE};
 pub use mesh::{TriMesh, MAX_TRIANGLES};
 pub use plane::Plane;
 pub use sphere::Sphere;
+pub use tessellation::Tessellation;
 
+use crate::Error;
 use glam::Vec3;
 
 /// A ray: `origin + t * dir` for `t` in `0..=max`.
@@ -96,6 +101,19 @@ pub trait Ground: Send + Sync {
     fn raycast(&self, ray: &Ray) -> Option<Hit>;
     /// A box containing all of the ground (infinite for a plane).
     fn bounds(&self) -> Aabb;
+    /// This ground as triangles: at least its part inside `region` (a
+    /// finite box), nowhere farther than `tolerance` from the surface that
+    /// [`Ground::raycast`] hits. For drawing the ground and writing it into
+    /// a file; the solver itself never needs triangles.
+    ///
+    /// The default fails: a ground of the game's own (the user's raycast)
+    /// may have no triangle form we could know of.
+    fn tessellate(&self, region: &Aabb, tolerance: f32) -> Result<Tessellation, Error> {
+        let _ = (region, tolerance);
+        Err(Error::invalid(
+            "this ground cannot be turned into triangles (it has no tessellation)",
+        ))
+    }
 }
 
 impl<G: Ground + ?Sized> Ground for Box<G> {
@@ -104,6 +122,9 @@ impl<G: Ground + ?Sized> Ground for Box<G> {
     }
     fn bounds(&self) -> Aabb {
         (**self).bounds()
+    }
+    fn tessellate(&self, region: &Aabb, tolerance: f32) -> Result<Tessellation, Error> {
+        (**self).tessellate(region, tolerance)
     }
 }
 

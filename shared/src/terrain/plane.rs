@@ -2,7 +2,7 @@
 //! flat-floor scenarios. The side the normal points to is air, the other
 //! side solid, so rays starting below the plane return `None`.
 
-use super::{Aabb, Ground, Hit, Ray};
+use super::{tessellation::check_request, Aabb, Ground, Hit, Ray, Tessellation};
 use crate::Error;
 use glam::Vec3;
 
@@ -80,6 +80,65 @@ impl Ground for Plane {
         }
         b
     }
+
+    /// One rectangle in the plane covering the region's projection onto
+    /// it: exact, since the plane is flat. Its edges run along the world
+    /// axes when the normal does (a floor is an axis-aligned rectangle).
+    fn tessellate(&self, region: &Aabb, tolerance: f32) -> Result<Tessellation, Error> {
+        check_request(region, tolerance)?;
+        let n = self.normal;
+        // The axis least along the normal (the first on ties) spans the
+        // rectangle with the normal; t1 × t2 = n, so the winding below
+        // faces the air side.
+        let axis = [Vec3::X, Vec3::Y, Vec3::Z]
+            .into_iter()
+            .fold((Vec3::X, f32::INFINITY), |best, a| {
+                let d = n.dot(a).abs();
+                if d < best.1 {
+                    (a, d)
+                } else {
+                    best
+                }
+            })
+            .0;
+        let t1 = n.cross(axis).normalize();
+        let t2 = n.cross(t1);
+        let (mut u, mut v) = (
+            (f32::INFINITY, f32::NEG_INFINITY),
+            (f32::INFINITY, f32::NEG_INFINITY),
+        );
+        for k in 0..8 {
+            let corner = Vec3::new(
+                if k & 1 == 0 {
+                    region.min.x
+                } else {
+                    region.max.x
+                },
+                if k & 2 == 0 {
+                    region.min.y
+                } else {
+                    region.max.y
+                },
+                if k & 4 == 0 {
+                    region.min.z
+                } else {
+                    region.max.z
+                },
+            );
+            let d = corner - self.point;
+            u = (u.0.min(d.dot(t1)), u.1.max(d.dot(t1)));
+            v = (v.0.min(d.dot(t2)), v.1.max(d.dot(t2)));
+        }
+        let at = |a: f32, b: f32| self.point + t1 * a + t2 * b;
+        let mut t = Tessellation::default();
+        let c00 = t.vertex(at(u.0, v.0), n);
+        let c10 = t.vertex(at(u.1, v.0), n);
+        let c11 = t.vertex(at(u.1, v.1), n);
+        let c01 = t.vertex(at(u.0, v.1), n);
+        t.triangle(c00, c10, c11);
+        t.triangle(c00, c11, c01);
+        Ok(t)
+    }
 }
 
 #[cfg(test)]
@@ -120,6 +179,39 @@ mod tests {
         assert!(Plane::new(Vec3::NAN, Vec3::Y).is_err());
         assert_eq!(p.bounds().min.y, 0.0);
         assert_eq!(p.bounds().max.x, f32::INFINITY);
+    }
+
+    #[test]
+    fn plane_tessellation_covers_the_region_on_the_plane() {
+        let region = Aabb::new(Vec3::new(-2.0, -1.0, -3.0), Vec3::new(4.0, 1.0, 5.0));
+        let floor = Plane::horizontal(0.5).unwrap();
+        let t = floor.tessellate(&region, 1e-3).unwrap();
+        assert_eq!(t.triangle_count(), 2);
+        let b = t.bounds();
+        assert_eq!(
+            (b.min, b.max),
+            (Vec3::new(-2.0, 0.5, -3.0), Vec3::new(4.0, 0.5, 5.0))
+        );
+        let mesh = t.to_trimesh().unwrap();
+        for &(x, z) in &[(-1.9, -2.9), (3.9, 4.9), (0.0, 0.0)] {
+            let ray = Ray::new(Vec3::new(x, 3.0, z), Vec3::NEG_Y, 10.0);
+            let (drawn, exact) = (mesh.raycast(&ray).unwrap(), floor.raycast(&ray).unwrap());
+            assert!((drawn.point - exact.point).length() < 1e-6);
+        }
+        // Front faces (counter-clockwise) look along the normal.
+        for tri in t.indices.chunks_exact(3) {
+            let [a, b, c] = [0, 1, 2].map(|k| t.positions[tri[k] as usize]);
+            assert!((b - a).cross(c - a).dot(Vec3::Y) > 0.0);
+        }
+        // A tilted plane: every vertex on it, the region's centre covered.
+        let tilted = Plane::new(Vec3::new(0.0, 1.0, 0.0), Vec3::new(0.3, 1.0, -0.2)).unwrap();
+        let t = tilted.tessellate(&region, 1e-3).unwrap();
+        for p in &t.positions {
+            assert!((*p - tilted.point()).dot(tilted.normal()).abs() < 1e-5);
+        }
+        let ray = Ray::new(Vec3::new(1.0, 10.0, 1.0), Vec3::NEG_Y, 20.0);
+        assert!(t.to_trimesh().unwrap().raycast(&ray).is_some());
+        assert!(floor.tessellate(&Aabb::INFINITE, 1e-3).is_err());
     }
 
     #[test]
