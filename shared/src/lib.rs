@@ -22,6 +22,7 @@
 //! - [`math`]: cyclic time and projections.
 
 pub mod analysis;
+pub mod bake;
 pub mod blend;
 pub mod body;
 pub mod clip;
