@@ -36,6 +36,8 @@ enum Command {
     Analyze(commands::analyze::Args),
     /// Run the scripted scenarios and measure skating, penetration, fidelity and cost.
     Eval(commands::eval::Args),
+    /// Run one eval scenario and write it as a GLB: character, solved animation, terrain.
+    Bake(commands::bake::Args),
     /// Serve the HTTP API (clip analysis so far).
     Serve(serve::Args),
     /// Write a built-in demo character with its clips and meshes as GLB.
@@ -60,6 +62,7 @@ fn main() -> ExitCode {
         } => commands::inspect::run(&model, json, bvh_scale),
         Command::Analyze(args) => commands::analyze::run(args),
         Command::Eval(args) => commands::eval::run(args),
+        Command::Bake(args) => commands::bake::run(args),
         Command::Serve(args) => serve::run(args),
         Command::ExportDemo { name, out, fps } => commands::export_demo::run(&name, &out, fps),
     };
