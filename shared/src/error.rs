@@ -49,6 +49,10 @@ pub enum Error {
     /// A BVH file is malformed; `line` is 1-based.
     #[error("BVH line {line}: {reason}")]
     Bvh { line: usize, reason: String },
+    /// A wire frame or control message (`wire`) is malformed; `at` is the
+    /// byte offset in it where decoding stopped.
+    #[error("wire data, byte {at}: {reason}")]
+    Wire { at: usize, reason: String },
     /// Data handed to the library breaks an invariant.
     #[error("{0}")]
     Invalid(String),

@@ -19,6 +19,8 @@
 //!   [`terrain`] they stand on.
 //! - around the solver: [`world`] (terrain presets, controllers, movers:
 //!   the game the server and the browser both run).
+//! - [`wire`]: the stream format the server sends poses in and the viewer
+//!   decodes (quantisation, keyframes and deltas, control messages).
 //! - [`math`]: cyclic time and projections.
 
 pub mod analysis;
@@ -44,6 +46,7 @@ pub mod solver;
 pub mod step_path;
 pub mod terrain;
 mod transform;
+pub mod wire;
 pub mod world;
 
 pub use clip::{Clip, Interpolation, Property, Track, Wrap};
