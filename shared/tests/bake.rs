@@ -321,6 +321,10 @@ fn the_bake_is_deterministic() {
     assert!(a.glb == b.glb, "same inputs, different bytes");
     let c = bake_it(&setup("quadruped"), ScenarioName::Rough, 30, Some(3.0));
     assert!(a.glb != c.glb);
+    // The planet's terrain (a cube sphere near the path) as well.
+    let p = bake_it(&setup("hexapod"), ScenarioName::Planet, 60, Some(2.0));
+    let q = bake_it(&setup("hexapod"), ScenarioName::Planet, 60, Some(2.0));
+    assert!(p.glb == q.glb, "planet: same inputs, different bytes");
 }
 
 #[test]

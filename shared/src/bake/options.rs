@@ -7,9 +7,9 @@ use crate::{eval::ScenarioName, Error};
 /// own tick rate, so each frame is one eval tick).
 pub const DEFAULT_FPS: u32 = 60;
 
-/// The highest frame rate: above it a file only grows (the solver would
-/// tick at the frame rate, 40 s of a 100-joint character at 240 fps is
-/// already ~40 MB of keys) without anything a display could show.
+/// The highest frame rate: above it a file only grows (40 s of a
+/// 100-joint character at 240 fps is already some 30 MB of keys, and the
+/// solver ticks at the frame rate) with nothing more a display could show.
 pub const MAX_FPS: u32 = 240;
 
 /// A bake request.
