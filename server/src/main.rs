@@ -1,8 +1,9 @@
-//! `footfall`: the command line (and, later, the server).
+//! `footfall`: the command line and the server.
 
 mod commands;
 mod load;
 mod serve;
+mod sim;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -38,7 +39,7 @@ enum Command {
     Eval(commands::eval::Args),
     /// Run one eval scenario and write it as a GLB: character, solved animation, terrain.
     Bake(commands::bake::Args),
-    /// Serve the HTTP API (clip analysis so far).
+    /// Serve the demo world, the viewer and the HTTP/WebSocket API.
     Serve(serve::Args),
     /// Write a built-in demo character with its clips and meshes as GLB.
     ExportDemo {
@@ -53,6 +54,11 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().collect();
+    if let Err(e) = serve::config::apply(&args) {
+        eprintln!("error: {e:#}");
+        return ExitCode::FAILURE;
+    }
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Inspect {

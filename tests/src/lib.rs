@@ -133,6 +133,24 @@ impl Server {
         Server { child, url }
     }
 
+    /// The server's process id.
+    pub fn pid(&self) -> u32 {
+        self.child.id()
+    }
+
+    /// The server's resident memory, bytes (Linux: /proc/PID/status).
+    pub fn rss_bytes(&self) -> Option<u64> {
+        let status = std::fs::read_to_string(format!("/proc/{}/status", self.pid())).ok()?;
+        let kb: u64 = status
+            .lines()
+            .find(|l| l.starts_with("VmRSS:"))?
+            .split_whitespace()
+            .nth(1)?
+            .parse()
+            .ok()?;
+        Some(kb * 1024)
+    }
+
     /// Whether the process is still running.
     pub fn alive(&mut self) -> bool {
         matches!(self.child.try_wait(), Ok(None))
@@ -146,6 +164,41 @@ impl Drop for Server {
     }
 }
 
+impl Server {
+    /// `POST /api/v1/worlds` with `terrain` (e.g. `{"kind": "flat"}`),
+    /// asserting it was created; returns the world's id.
+    pub fn create_world(&self, terrain: serde_json::Value) -> u32 {
+        let mut r = http()
+            .post(format!("{}/api/v1/worlds", self.url))
+            .send_json(serde_json::json!({ "terrain": terrain }))
+            .expect("POST /api/v1/worlds");
+        assert_eq!(r.status().as_u16(), 201);
+        let v: serde_json::Value = r.body_mut().read_json().expect("JSON");
+        v["id"].as_u64().expect("a world id") as u32
+    }
+
+    /// The Prometheus text of `GET /metrics`.
+    pub fn metrics(&self) -> String {
+        http()
+            .get(format!("{}/metrics", self.url))
+            .call()
+            .expect("GET /metrics")
+            .body_mut()
+            .read_to_string()
+            .expect("text")
+    }
+}
+
+/// The value of the unlabelled sample `name` in Prometheus text (NaN when
+/// absent).
+pub fn metric(text: &str, name: &str) -> f64 {
+    text.lines()
+        .find(|l| l.starts_with(name) && l[name.len()..].starts_with(' '))
+        .and_then(|l| l.rsplit(' ').next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(f64::NAN)
+}
+
 /// A blocking HTTP client that hands back 4xx/5xx responses instead of
 /// turning them into errors (the tests check statuses and bodies).
 pub fn http() -> ureq::Agent {
@@ -153,4 +206,157 @@ pub fn http() -> ureq::Agent {
         .http_status_as_error(false)
         .build()
         .into()
+}
+
+/// A real WebSocket client of a world's stream, decoding frames with the
+/// library's own decoder as the viewer does. Layouts are built from the
+/// built-in models on this side and checked against the server's.
+pub mod stream {
+    use footfall::wire::{self, Baselines, ClientMessage, DecodedFrame, Layout, ServerMessage};
+    use std::collections::HashMap;
+    use std::net::TcpStream;
+    use std::time::{Duration, Instant};
+    use tungstenite::{stream::MaybeTlsStream, Message, WebSocket};
+
+    pub struct Client {
+        pub socket: WebSocket<MaybeTlsStream<TcpStream>>,
+        pub layouts: HashMap<u32, Layout>,
+        pub baselines: Baselines,
+        /// Text messages received (welcome, errors), in order.
+        pub texts: Vec<ServerMessage>,
+        /// Frames decoded, and bytes received in them.
+        pub frames: usize,
+        pub bytes: usize,
+        /// Send an ack after each frame.
+        pub ack: bool,
+    }
+
+    /// The layout of a built-in model, checked against the server's.
+    fn layout_for(name: &str, info: &wire::LayoutInfo) -> Layout {
+        let loco = footfall::world::demo::builtin(name).expect("a built-in model");
+        let layout = Layout::new(&loco).expect("a layout");
+        layout
+            .check(info)
+            .expect("the server's layout matches ours");
+        layout
+    }
+
+    impl Client {
+        /// Connects to `ws://HOST/api/v1/worlds/{world}/stream` and reads the
+        /// welcome.
+        pub fn connect(http_url: &str, world: u32) -> Client {
+            let url = format!(
+                "{}/api/v1/worlds/{world}/stream",
+                http_url.replace("http://", "ws://")
+            );
+            let (socket, _) = tungstenite::connect(url.as_str()).expect("websocket connect");
+            if let MaybeTlsStream::Plain(s) = socket.get_ref() {
+                s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+            }
+            let mut c = Client {
+                socket,
+                layouts: HashMap::new(),
+                baselines: Baselines::new(64),
+                texts: Vec::new(),
+                frames: 0,
+                bytes: 0,
+                ack: true,
+            };
+            match c.read().expect("a first message") {
+                Got::Text => {}
+                Got::Frame(_) => panic!("the first message must be the welcome"),
+            }
+            c
+        }
+
+        pub fn send(&mut self, m: &ClientMessage) {
+            self.socket
+                .send(Message::Text(m.to_json().into()))
+                .expect("send");
+        }
+
+        pub fn send_raw(&mut self, m: Message) -> Result<(), tungstenite::Error> {
+            self.socket.send(m)
+        }
+
+        /// Reads one message; `None` when the socket closed.
+        pub fn read(&mut self) -> Option<Got> {
+            loop {
+                let msg = match self.socket.read() {
+                    Ok(m) => m,
+                    Err(_) => return None,
+                };
+                match msg {
+                    Message::Text(t) => {
+                        let m = ServerMessage::parse(t.as_str()).expect("a valid server message");
+                        self.learn(&m);
+                        self.texts.push(m);
+                        return Some(Got::Text);
+                    }
+                    Message::Binary(b) => {
+                        let frame = self.decode(&b).expect("a valid frame");
+                        self.frames += 1;
+                        self.bytes += b.len();
+                        if self.ack {
+                            self.send(&ClientMessage::Ack {
+                                tick: frame.header.tick,
+                            });
+                        }
+                        return Some(Got::Frame(frame));
+                    }
+                    Message::Close(_) => return None,
+                    _ => continue,
+                }
+            }
+        }
+
+        fn learn(&mut self, m: &ServerMessage) {
+            let models = match m {
+                ServerMessage::Welcome { models, .. } => models,
+                ServerMessage::Models { models } => models,
+                _ => return,
+            };
+            for info in models {
+                self.layouts
+                    .entry(info.model)
+                    .or_insert_with(|| layout_for(&info.name, &info.layout));
+            }
+        }
+
+        pub fn decode(&mut self, bytes: &[u8]) -> Result<DecodedFrame, footfall::Error> {
+            let layouts = &self.layouts;
+            let base = &self.baselines;
+            let frame = wire::decode(bytes, &|m| layouts.get(&m), &|t, id| base.get(t, id))?;
+            self.baselines.record(&frame);
+            Ok(frame)
+        }
+
+        /// Reads frames for `seconds`, calling `each` on every one.
+        pub fn frames_for(&mut self, seconds: f32, mut each: impl FnMut(&DecodedFrame)) {
+            let end = Instant::now() + Duration::from_secs_f32(seconds);
+            while Instant::now() < end {
+                match self.read() {
+                    Some(Got::Frame(f)) => each(&f),
+                    Some(Got::Text) => {}
+                    None => panic!("the stream closed"),
+                }
+            }
+        }
+
+        /// The next text message, skipping frames (at most `max` messages).
+        pub fn next_text(&mut self, max: usize) -> Option<ServerMessage> {
+            for _ in 0..max {
+                match self.read()? {
+                    Got::Text => return self.texts.last().cloned(),
+                    Got::Frame(_) => {}
+                }
+            }
+            None
+        }
+    }
+
+    pub enum Got {
+        Text,
+        Frame(DecodedFrame),
+    }
 }

@@ -24,6 +24,22 @@ impl ApiError {
             message: message.into(),
         }
     }
+
+    /// Our fault: logged, and said plainly.
+    pub fn internal(e: impl std::fmt::Display) -> Self {
+        Self::new(StatusCode::INTERNAL_SERVER_ERROR, "internal", e.to_string())
+    }
+
+    /// A JSON body that did not parse or did not fit the request's shape,
+    /// with serde's words for where and why.
+    pub fn from_json(r: axum::extract::rejection::JsonRejection) -> Self {
+        let status = if r.status() == StatusCode::UNSUPPORTED_MEDIA_TYPE {
+            StatusCode::UNSUPPORTED_MEDIA_TYPE
+        } else {
+            StatusCode::BAD_REQUEST
+        };
+        Self::new(status, "bad_request", r.body_text())
+    }
 }
 
 impl IntoResponse for ApiError {

@@ -36,7 +36,7 @@ pub struct UploadQuery {
     name: Option<String>,
 }
 
-fn models_dir(data: &Path) -> PathBuf {
+pub fn models_dir(data: &Path) -> PathBuf {
     data.join("models")
 }
 

@@ -62,8 +62,14 @@ pub enum ServerMessage {
         /// The server's current tick and its rate.
         tick: u64,
         tick_hz: f32,
+        /// The world's ground: build it with `TerrainSpec::build` to
+        /// predict on exactly the server's terrain.
+        terrain: crate::world::TerrainSpec,
         models: Vec<ModelInfo>,
     },
+    /// Models added to the world since the welcome (sent before the first
+    /// frame that uses them): the whole list, welcome's included.
+    Models { models: Vec<ModelInfo> },
     /// Something the client sent was refused; `code` is stable and
     /// machine-readable (e.g. `bad_message`, `forbidden`), `message` is
     /// for people.
@@ -246,6 +252,7 @@ mod tests {
             world: 1,
             tick: 99,
             tick_hz: 60.0,
+            terrain: crate::world::TerrainSpec::Flat,
             models: vec![ModelInfo {
                 model: 0,
                 name: "biped".into(),

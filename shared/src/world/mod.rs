@@ -7,10 +7,10 @@
 //! run the same code: from the same start and the same inputs they reach
 //! the same state bit for bit.
 //!
-//! A tick is two stages with explicit inputs and outputs:
-//! [`World::move_agents`] (controllers and movers, cheap, in order) then
-//! one [`solve`] per agent (independent of each other, so a server may run
-//! them on several cores; [`World::parts_mut`] hands out what they need).
+//! A tick is one [`step_agent`] per agent — controller, mover, solver —
+//! each depending only on that agent, the assets and the ground, so the
+//! agents may be stepped in any order or in parallel with the same result
+//! ([`World::step_with`] lets a server choose).
 
 pub mod controller;
 pub mod demo;
@@ -198,33 +198,40 @@ impl World {
         }
     }
 
-    /// Stage one of a tick: every controller decides, every mover moves.
-    pub fn move_agents(&mut self, dt: f32) {
-        let ground = self.ground.as_ref();
-        for a in &mut self.agents {
-            let (want, turn) = a.controller.desire(&a.mover, dt);
-            a.input = a.mover.step(ground, self.up, want, turn, dt);
-        }
+    /// One tick, with the caller choosing how the agents are visited:
+    /// `each` receives every agent and the per-agent step (controller,
+    /// mover, solver — [`step_agent`]) and must apply the step to each
+    /// agent exactly once, in any order or on any number of threads (the
+    /// steps are independent, so the result is the same). The library has
+    /// no threads; a server passes a parallel iterator here.
+    pub fn step_with(
+        &mut self,
+        dt: f32,
+        each: impl FnOnce(&mut [Agent], &(dyn Fn(&mut Agent) + Sync)),
+    ) {
+        let (models, ground, up) = (&self.models, self.ground.as_ref(), self.up);
+        let one = move |a: &mut Agent| step_agent(models, ground, up, a, dt);
+        each(&mut self.agents, &one);
         self.tick += 1;
     }
 
-    /// What stage two needs, split so agents can be solved in parallel.
-    pub fn parts_mut(&mut self) -> (&[Arc<Locomotion>], &dyn Ground, &mut [Agent]) {
-        (&self.models, self.ground.as_ref(), &mut self.agents)
-    }
-
-    /// A whole tick on one thread: move, then solve every agent.
+    /// A whole tick on one thread.
     pub fn step(&mut self, dt: f32) {
-        self.move_agents(dt);
-        let (models, ground, agents) = self.parts_mut();
-        for a in agents {
-            solve(models, ground, a);
-        }
+        self.step_with(dt, |agents, one| agents.iter_mut().for_each(one));
     }
 }
 
-/// Stage two for one agent: the solver's tick on its last move.
-pub fn solve(models: &[Arc<Locomotion>], ground: &dyn Ground, agent: &mut Agent) {
+/// One agent's tick: its controller decides, its mover moves, and the
+/// solver animates it on the new move.
+pub fn step_agent(
+    models: &[Arc<Locomotion>],
+    ground: &dyn Ground,
+    up: UpField,
+    agent: &mut Agent,
+    dt: f32,
+) {
+    let (want, turn) = agent.controller.desire(&agent.mover, dt);
+    agent.input = agent.mover.step(ground, up, want, turn, dt);
     if let Some(loco) = models.get(agent.model) {
         tick(loco, &mut agent.character, &agent.input, ground);
     }
