@@ -151,6 +151,11 @@ impl Server {
         Some(kb * 1024)
     }
 
+    /// CPU time the server has used so far, seconds (user + system).
+    pub fn cpu_seconds(&self) -> Option<f64> {
+        cpu_seconds(&format!("/proc/{}/stat", self.pid()))
+    }
+
     /// Whether the process is still running.
     pub fn alive(&mut self) -> bool {
         matches!(self.child.try_wait(), Ok(None))
@@ -187,6 +192,17 @@ impl Server {
             .read_to_string()
             .expect("text")
     }
+}
+
+/// User + system CPU seconds of the process whose `stat` file is `path`
+/// (Linux; clock ticks assumed 100 Hz, the kernel's USER_HZ).
+pub fn cpu_seconds(path: &str) -> Option<f64> {
+    let stat = std::fs::read_to_string(path).ok()?;
+    // Fields after the command name (which may hold spaces) in parens.
+    let rest = &stat[stat.rfind(')')? + 2..];
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks: f64 = f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?;
+    Some(ticks / 100.0)
 }
 
 /// The value of the unlabelled sample `name` in Prometheus text (NaN when

@@ -16,7 +16,7 @@
 //! `cargo test --release -p footfall-tests --test load -- --ignored --nocapture`
 
 use footfall::wire::ClientMessage;
-use footfall_tests::{http, metric, stream::Client, stream::Got, Server};
+use footfall_tests::{cpu_seconds, http, metric, stream::Client, stream::Got, Server};
 use serde_json::json;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -145,6 +145,10 @@ fn a_thousand_characters_fifty_clients() {
     std::thread::sleep(Duration::from_secs(5));
     let m0 = s.metrics();
     let rss0 = s.rss_bytes().expect("server RSS");
+    let cpu0 = (
+        s.cpu_seconds().unwrap_or(0.0),
+        cpu_seconds("/proc/self/stat").unwrap_or(0.0),
+    );
     let t0 = Instant::now();
     let mut rss_peak = rss0;
     while t0.elapsed().as_secs_f64() < seconds {
@@ -153,6 +157,10 @@ fn a_thousand_characters_fifty_clients() {
     }
     let m1 = s.metrics();
     let rss1 = s.rss_bytes().expect("server RSS");
+    let cpu1 = (
+        s.cpu_seconds().unwrap_or(0.0),
+        cpu_seconds("/proc/self/stat").unwrap_or(0.0),
+    );
     stop.store(true, Ordering::Relaxed);
     let results: Vec<_> = clients
         .into_iter()
@@ -172,7 +180,9 @@ fn a_thousand_characters_fifty_clients() {
          frames received {frames} ({:.1} per client per s), {:.1} characters per frame, \
          {:.1} bytes per character per tick (header included)\n\
          worst gap between frames of any client {:?}\n\
-         server RSS {:.1} MB at start, {:.1} MB at end, peak {:.1} MB ({:+.1} %)",
+         server RSS {:.1} MB at start, {:.1} MB at end, peak {:.1} MB ({:+.1} %)\n\
+         CPU over the measured period: server {:.0} %, the 50 clients (this process) {:.0} % \
+         (of one core; the machine has {})",
         quantile(&m0, &m1, 0.5) * 1e3,
         quantile(&m0, &m1, 0.99) * 1e3,
         ticks / seconds,
@@ -187,6 +197,9 @@ fn a_thousand_characters_fifty_clients() {
         rss1 as f64 / 1e6,
         rss_peak as f64 / 1e6,
         (rss1 as f64 / rss0 as f64 - 1.0) * 100.0,
+        (cpu1.0 - cpu0.0) / seconds * 100.0,
+        (cpu1.1 - cpu0.1) / seconds * 100.0,
+        std::thread::available_parallelism().map_or(0, |n| n.get()),
     );
     for (k, r) in results.iter().enumerate() {
         // Kept receiving: frames all along (a lax liveness bound, not a

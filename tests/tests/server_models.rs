@@ -68,3 +68,38 @@ fn uploads_survive_a_restart_and_are_listed_with_the_built_ins() {
     let stored = std::fs::read(dir.join("models").join(format!("{id}.glb"))).unwrap();
     assert_eq!(stored, fox);
 }
+
+#[test]
+fn a_model_file_is_served_for_viewers() {
+    let dir = scratch_dir("models-glb");
+    let s = Server::start(&["--data-dir", dir.to_str().unwrap(), "--demo", "false"]);
+    let fetch = |id: &str| -> (u16, Vec<u8>) {
+        let mut r = http()
+            .get(format!("{}/api/v1/models/{id}/glb", s.url))
+            .call()
+            .unwrap();
+        (r.status().as_u16(), r.body_mut().read_to_vec().unwrap())
+    };
+    // A built-in, exported: it imports with the joints the list reports.
+    let (status, bytes) = fetch("biped");
+    assert_eq!(status, 200);
+    let model = footfall::import::gltf::import(&bytes, &mut |_| None).unwrap();
+    let listed = list(&s);
+    let biped = listed.iter().find(|m| m["id"] == "biped").unwrap();
+    assert_eq!(
+        model.skeleton.len() as u64,
+        biped["joints"].as_u64().unwrap()
+    );
+    // An upload comes back byte for byte.
+    let fox = std::fs::read(data_path("Fox.glb")).unwrap();
+    let (_, record) = upload(&s, "fox", &fox);
+    let (status, bytes) = fetch(record["id"].as_str().unwrap());
+    assert_eq!((status, bytes == fox), (200, true));
+    // Unknown or malformed ids are 404 with a JSON error.
+    for id in ["dragon", "..%2F..%2Fetc%2Fpasswd", &"0".repeat(64)] {
+        let (status, body) = fetch(id);
+        assert_eq!(status, 404, "{id}");
+        let e: Value = serde_json::from_slice(&body).unwrap();
+        assert_eq!(e["error"]["code"], "unknown_model");
+    }
+}

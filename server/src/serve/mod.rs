@@ -115,6 +115,7 @@ pub fn router(state: AppState) -> Router {
         .route("/healthz", get(|| async { "ok" }))
         .route("/api/v1/analyze", post(analyze::analyze))
         .route("/api/v1/models", post(models::upload).get(models::list))
+        .route("/api/v1/models/{id}/glb", get(models::glb))
         .route("/api/v1/worlds", post(worlds::create).get(worlds::list))
         .route("/api/v1/worlds/{id}", get(worlds::get))
         .route("/api/v1/worlds/{id}/characters", post(worlds::spawn))

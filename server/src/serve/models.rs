@@ -162,3 +162,34 @@ pub async fn list(State(state): State<AppState>) -> Result<Json<Vec<ModelRecord>
     .map_err(|e| ApiError::new(StatusCode::INTERNAL_SERVER_ERROR, "internal", e.to_string()))?;
     Ok(Json(records))
 }
+
+/// `GET /api/v1/models/{id}/glb`: the model's file — an upload as stored,
+/// a built-in exported — for a viewer to draw.
+pub async fn glb(
+    State(state): State<AppState>,
+    axum::extract::Path(id): axum::extract::Path<String>,
+) -> Result<impl axum::response::IntoResponse, ApiError> {
+    let data = state.data_dir.clone();
+    let bytes = tokio::task::spawn_blocking(move || -> Result<Vec<u8>, ApiError> {
+        if demo::NAMES.contains(&id.as_str()) {
+            let model = demo::build(&id, &Default::default())?.model;
+            return Ok(footfall::export::to_glb(&model)?);
+        }
+        let well_formed = id.len() == 64 && id.bytes().all(|b| b.is_ascii_hexdigit());
+        let path = models_dir(&data).join(format!("{id}.glb"));
+        match std::fs::read(&path) {
+            Ok(b) if well_formed => Ok(b),
+            _ => Err(ApiError::new(
+                StatusCode::NOT_FOUND,
+                "unknown_model",
+                format!("no model '{id}' (GET /api/v1/models lists them)"),
+            )),
+        }
+    })
+    .await
+    .map_err(ApiError::internal)??;
+    Ok((
+        [(axum::http::header::CONTENT_TYPE, "model/gltf-binary")],
+        bytes,
+    ))
+}
