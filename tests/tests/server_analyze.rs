@@ -124,3 +124,88 @@ fn bad_uploads_get_json_errors_and_the_server_keeps_serving() {
     let (s, _) = post(&server, b"{}");
     assert!((400..500).contains(&s));
 }
+
+/// A multipart/form-data body with the given (name, bytes) parts.
+fn form(parts: &[(&str, &[u8])]) -> (String, Vec<u8>) {
+    let boundary = "footfall-test-boundary-7d3f";
+    let mut body = Vec::new();
+    for (name, bytes) in parts {
+        body.extend_from_slice(
+            format!(
+                "--{boundary}\r\nContent-Disposition: form-data; name=\"{name}\"; filename=\"{name}\"\r\nContent-Type: application/octet-stream\r\n\r\n"
+            )
+            .as_bytes(),
+        );
+        body.extend_from_slice(bytes);
+        body.extend_from_slice(b"\r\n");
+    }
+    body.extend_from_slice(format!("--{boundary}--\r\n").as_bytes());
+    (format!("multipart/form-data; boundary={boundary}"), body)
+}
+
+fn post_form(server: &Server, parts: &[(&str, &[u8])]) -> (u16, Value) {
+    let (ct, body) = form(parts);
+    let mut r = http()
+        .post(format!("{}/api/v1/analyze", server.url))
+        .header("Content-Type", &ct)
+        .send(&body[..])
+        .expect("POST");
+    (r.status().as_u16(), r.body_mut().read_json().expect("JSON"))
+}
+
+#[test]
+fn multipart_with_a_rig_file_answers_what_the_cli_answers_with_it() {
+    let server = Server::start(&["--demo", "false"]);
+    let dir = footfall_tests::scratch_dir("analyze-multipart");
+    let fox = data_path("Fox.glb");
+    let rig_path = dir.join("fox-rig.json");
+    footfall_ok(&[
+        "analyze",
+        fox.to_str().unwrap(),
+        "--write-rig",
+        rig_path.to_str().unwrap(),
+    ]);
+    // Edit the rig as a user would: here, keep only the first two legs.
+    let mut rig: Value =
+        serde_json::from_str(&std::fs::read_to_string(&rig_path).unwrap()).unwrap();
+    rig["legs"].as_array_mut().unwrap().truncate(2);
+    std::fs::write(&rig_path, serde_json::to_string_pretty(&rig).unwrap()).unwrap();
+    let bytes = std::fs::read(&fox).unwrap();
+    let rig_text = std::fs::read(&rig_path).unwrap();
+    let (status, over_http) = post_form(&server, &[("model", &bytes), ("rig", &rig_text)]);
+    assert_eq!(status, 200, "{over_http}");
+    let cli: Value = serde_json::from_str(&footfall_ok(&[
+        "analyze",
+        fox.to_str().unwrap(),
+        "--rig",
+        rig_path.to_str().unwrap(),
+        "--json",
+    ]))
+    .unwrap();
+    assert_eq!(over_http, cli);
+    assert_eq!(over_http["legs"].as_array().unwrap().len(), 2);
+    // Without the rig part: the detected legs, as the plain upload.
+    let (status, detected) = post_form(&server, &[("model", &bytes)]);
+    let (_, plain) = post(&server, &bytes);
+    assert_eq!((status, &detected), (200, &plain));
+    // Bad forms.
+    let (s, b) = post_form(&server, &[("rig", &rig_text)]);
+    assert_error(s, &b, 400, "bad_multipart");
+    let (s, b) = post_form(&server, &[("model", &bytes), ("extra", b"x")]);
+    assert_error(s, &b, 400, "bad_multipart");
+    let (s, b) = post_form(&server, &[("model", &bytes), ("rig", b"{\"legs\": 3}")]);
+    assert_error(s, &b, 422, "bad_rig");
+    let (s, b) = post_form(&server, &[("model", b"not a model")]);
+    assert_error(s, &b, 415, "unsupported_media_type");
+    let mut r = http()
+        .post(format!("{}/api/v1/analyze", server.url))
+        .header("Content-Type", "multipart/form-data; boundary=x")
+        .send(&b"--x\r\ngarbage"[..])
+        .unwrap();
+    assert_eq!(
+        r.status().as_u16(),
+        400,
+        "{}",
+        r.body_mut().read_to_string().unwrap()
+    );
+}
