@@ -84,7 +84,12 @@ fn a_thousand_characters_fifty_clients() {
     let world = s.create_world(json!({"kind": "demo"}));
     let side = (CHARACTERS as f32).sqrt().ceil() as usize;
     let half = side as f32 * SPACING * 0.5;
-    let models = ["biped", "quadruped", "hexapod"];
+    // Which built-ins, round robin (FOOTFALL_LOAD_MODELS=biped for a crowd
+    // of humanoids; the default mixes in the four- and six-legged ones,
+    // which cost two to three times as much to solve).
+    let models_env =
+        std::env::var("FOOTFALL_LOAD_MODELS").unwrap_or_else(|_| "biped,quadruped,hexapod".into());
+    let models: Vec<&str> = models_env.split(',').map(str::trim).collect();
     for i in 0..CHARACTERS {
         let (x, z) = (
             (i % side) as f32 * SPACING - half,
@@ -93,7 +98,7 @@ fn a_thousand_characters_fifty_clients() {
         let mut r = http()
             .post(format!("{}/api/v1/worlds/{world}/characters", s.url))
             .send_json(json!({
-                "model": models[i % 3], "position": [x, 0, z],
+                "model": models[i % models.len()], "position": [x, 0, z],
                 "controller": "wander", "radius": 3.0, "seed": i
             }))
             .unwrap();
@@ -174,7 +179,7 @@ fn a_thousand_characters_fifty_clients() {
         .fold((0, 0, 0), |a, r| (a.0 + r.0, a.1 + r.1, a.2 + r.2));
     let worst_gap = results.iter().map(|r| r.3).max().unwrap_or_default();
     println!(
-        "load: {CHARACTERS} characters, {clients_n} clients, {seconds} s measured\n\
+        "load: {CHARACTERS} characters ({models_env}), {clients_n} clients, {seconds} s measured\n\
          tick p50 {:.2} ms, p99 {:.2} ms ({ticks} ticks, {:.1} Hz)\n\
          overruns {}, shed {}, frames dropped {}\n\
          frames received {frames} ({:.1} per client per s), {:.1} characters per frame, \
