@@ -261,14 +261,36 @@ pub mod stream {
         /// Connects to `ws://HOST/api/v1/worlds/{world}/stream` and reads the
         /// welcome.
         pub fn connect(http_url: &str, world: u32) -> Client {
+            Self::connect_with(http_url, world, None)
+        }
+
+        /// [`Client::connect`] with the socket's receive buffer fixed at
+        /// `receive_buffer` bytes (no autotuning up to tens of megabytes):
+        /// a client that stops reading then pushes back on the server
+        /// within seconds, as a slow one on a real network would.
+        pub fn connect_with(http_url: &str, world: u32, receive_buffer: Option<usize>) -> Client {
             let url = format!(
                 "{}/api/v1/worlds/{world}/stream",
                 http_url.replace("http://", "ws://")
             );
-            let (socket, _) = tungstenite::connect(url.as_str()).expect("websocket connect");
-            if let MaybeTlsStream::Plain(s) = socket.get_ref() {
-                s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+            let addr: std::net::SocketAddr = http_url
+                .trim_start_matches("http://")
+                .parse()
+                .expect("http://IP:PORT");
+            let sock = socket2::Socket::new(
+                socket2::Domain::for_address(addr),
+                socket2::Type::STREAM,
+                None,
+            )
+            .expect("socket");
+            if let Some(n) = receive_buffer {
+                sock.set_recv_buffer_size(n).expect("SO_RCVBUF");
             }
+            sock.connect(&addr.into()).expect("connect");
+            let tcp: TcpStream = sock.into();
+            tcp.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+            let (socket, _) = tungstenite::client(url.as_str(), MaybeTlsStream::Plain(tcp))
+                .expect("websocket handshake");
             let mut c = Client {
                 socket,
                 layouts: HashMap::new(),

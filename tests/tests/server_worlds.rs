@@ -418,3 +418,58 @@ fn options_come_from_a_config_file_under_the_flags() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("tick_rate"));
 }
+
+#[test]
+fn a_client_that_stops_reading_loses_frames_not_memory() {
+    let s = Server::start(&["--demo", "false"]);
+    let world = s.create_world(json!({"kind": "flat"}));
+    // Enough characters that unread frames fill the socket's buffers in
+    // a few seconds (keyframes: this client never acknowledges).
+    for i in 0..400 {
+        let (status, body) = spawn(
+            &s,
+            world,
+            json!({"model": "biped", "position": [(i % 20) as f32 * 2.0, 0, (i / 20) as f32 * 2.0],
+                   "controller": "wander", "radius": 2.0, "seed": i}),
+        );
+        assert_eq!(status, 201, "{body}");
+    }
+    let mut slow = Client::connect_with(&s.url, world, Some(64 * 1024));
+    slow.ack = false;
+    let dropped = |s: &Server| metric(&s.metrics(), "footfall_frames_dropped_total");
+    let before = dropped(&s);
+    let rss0 = s.rss_bytes().unwrap();
+    std::thread::sleep(std::time::Duration::from_secs(10));
+    let rss1 = s.rss_bytes().unwrap();
+    // The server did not buffer those frames for it: its memory stayed
+    // within a few megabytes of where it was.
+    assert!(
+        rss1 < rss0 + 64 * 1024 * 1024,
+        "server memory went from {rss0} to {rss1} bytes"
+    );
+    // Reading again, the client catches up with the world instead of
+    // replaying everything it missed.
+    let now = get(&format!("{}/api/v1/worlds/{world}", s.url))["tick"]
+        .as_u64()
+        .unwrap();
+    let mut newest = 0;
+    for _ in 0..3000 {
+        if let Some(footfall_tests::stream::Got::Frame(f)) = slow.read() {
+            newest = f.header.tick;
+            if newest >= now {
+                break;
+            }
+        }
+    }
+    assert!(
+        newest >= now,
+        "the slow client never caught up ({newest} < {now})"
+    );
+    // What it missed was dropped from its queue, and counted (when its
+    // task next looked at the queue).
+    let after = dropped(&s);
+    assert!(
+        after > before + 10.0,
+        "frames dropped went from {before} to {after} for a client that read nothing for 10 s"
+    );
+}
