@@ -146,6 +146,21 @@ impl<G: Ground> Ground for Placed<G> {
         let b = self.ground.bounds();
         Aabb::new(b.min + self.offset, b.max + self.offset)
     }
+
+    /// The moved ground's own triangles over the region moved back, then
+    /// moved by the offset (so the demo ground can be drawn).
+    fn tessellate(
+        &self,
+        region: &Aabb,
+        tolerance: f32,
+    ) -> Result<crate::terrain::Tessellation, Error> {
+        let local = Aabb::new(region.min - self.offset, region.max - self.offset);
+        let mut t = self.ground.tessellate(&local, tolerance)?;
+        for p in &mut t.positions {
+            *p += self.offset;
+        }
+        Ok(t)
+    }
 }
 
 /// The demo ground: floor, stairs, hill, rough patch, crates.
