@@ -1,8 +1,25 @@
 //! # footfall-viewer
 //!
-//! What the browser viewer draws, prepared without touching WebGL so it can
-//! be tested natively: interleaved vertex buffers for imported meshes and
-//! the per-frame skinning palette (joint model matrix × inverse bind).
+//! The browser viewer: it draws a world the server streams (or one it runs
+//! itself with `?offline`) with WebGL2. Everything but the browser glue is
+//! plain Rust, tested natively: the protocol client ([`stream`]), the
+//! interpolation of streamed characters ([`interp`]), model assets
+//! ([`assets`]), what to draw per frame ([`scene`]), the terrain's triangles
+//! ([`ground`]), the orbit camera ([`camera`]), keyboard steering
+//! ([`controls`]), the in-browser world ([`offline`]), and the GPU-side data
+//! ([`vertex`], [`skinning`]). The wasm entry point and WebGL live in `web`
+//! (wasm32 only).
 
+pub mod assets;
+pub mod camera;
+pub mod controls;
+pub mod ground;
+pub mod interp;
+pub mod offline;
+pub mod scene;
 pub mod skinning;
+pub mod stream;
 pub mod vertex;
+
+#[cfg(target_arch = "wasm32")]
+mod web;

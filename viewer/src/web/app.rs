@@ -1,0 +1,509 @@
+//! The viewer's state and its per-frame work: take the input, advance the
+//! world (the stream's news, or the offline world's ticks), pose every
+//! character, draw, and publish the status.
+
+use super::{
+    gpu::{Gpu, GpuModel},
+    net::{fetch, Inbox, NetEvent, Socket},
+    status::Status,
+};
+use crate::{
+    assets::Asset,
+    camera::{pick, Orbit},
+    controls::Keys,
+    ground,
+    interp::{Clock, Tracks},
+    offline::{Offline, PLAYER_START},
+    scene::{slots_needed, DrawList, Poser},
+    stream::{Control, StreamClient},
+};
+use footfall::{
+    eval::Scale,
+    solver::Locomotion,
+    wire::{CharacterFrame, ClientMessage, ModelInfo},
+    world::{PlayerInput, TerrainSpec},
+};
+use glam::Vec3;
+use std::{collections::HashMap, rc::Rc, sync::Arc};
+
+/// Milliseconds before reconnecting after an error or a closed socket.
+const RECONNECT_MS: f64 = 1000.0;
+
+/// While a steering key is held the input is re-sent this often (ms), as
+/// the heading it is relative to turns.
+const RESEND_MS: f64 = 100.0;
+
+/// Pointer input gathered between frames.
+#[derive(Default)]
+pub struct Pointer {
+    pub keys: Keys,
+    pub drag: (f32, f32),
+    pub wheel: f32,
+    /// A click (press and release without dragging) at canvas pixels.
+    pub click: Option<(f32, f32)>,
+}
+
+/// The streamed world.
+struct Online {
+    url: String,
+    inbox: Inbox,
+    generation: u32,
+    socket: Option<Socket>,
+    client: StreamClient,
+    tracks: Tracks,
+    clock: Clock,
+    /// The visitor's character: id and control token.
+    own: Option<(u32, String)>,
+    spawn_requested: bool,
+    reconnect_at: Option<f64>,
+    /// Analysed models by name, kept across reconnects.
+    cache: HashMap<String, Arc<Locomotion>>,
+    last_sent: Option<(PlayerInput, f64)>,
+    terrain: Option<TerrainSpec>,
+}
+
+enum Mode {
+    Offline(Box<Offline>),
+    Online(Box<Online>),
+}
+
+pub struct App {
+    gpu: Gpu,
+    mode: Mode,
+    camera: Orbit,
+    follow: Option<u32>,
+    list: DrawList,
+    states: Vec<(u32, u32, CharacterFrame)>,
+    posers: HashMap<u32, Poser>,
+    models: HashMap<u32, Rc<GpuModel>>,
+    last_ms: Option<f64>,
+    pub status: Status,
+}
+
+/// The stream's address beside the page (so any host or port serves it).
+fn stream_url() -> String {
+    let loc = web_sys::window().map(|w| w.location());
+    let host = loc
+        .as_ref()
+        .and_then(|l| l.host().ok())
+        .unwrap_or_else(|| "127.0.0.1:8080".into());
+    let secure = loc.and_then(|l| l.protocol().ok()).as_deref() == Some("https:");
+    format!(
+        "{}://{host}/api/v1/worlds/1/stream",
+        if secure { "wss" } else { "ws" }
+    )
+}
+
+impl App {
+    pub fn new(gpu: Gpu, offline: bool, inbox: Inbox) -> Result<Self, String> {
+        let mut status = Status {
+            webgl2: true,
+            mode: if offline { "offline" } else { "online" },
+            ..Default::default()
+        };
+        let mut app_models = HashMap::new();
+        let mut gpu = gpu;
+        let mode = if offline {
+            let o = Offline::new().map_err(|e| format!("the offline world: {e}"))?;
+            gpu.set_terrain(&ground::mesh(o.world.terrain()).map_err(|e| e.to_string())?)?;
+            for (key, a) in o.assets.iter().enumerate() {
+                app_models.insert(key as u32, gpu.model(&a.name, a.model())?);
+            }
+            status.own_character = Some(o.player);
+            status.connected = true;
+            Mode::Offline(Box::new(o))
+        } else {
+            Mode::Online(Box::new(Online {
+                url: stream_url(),
+                inbox,
+                generation: 0,
+                socket: None,
+                client: StreamClient::new(),
+                tracks: Tracks::default(),
+                clock: Clock::default(),
+                own: None,
+                spawn_requested: false,
+                reconnect_at: Some(0.0),
+                cache: HashMap::new(),
+                last_sent: None,
+                terrain: None,
+            }))
+        };
+        let follow = status.own_character;
+        Ok(Self {
+            gpu,
+            mode,
+            camera: Orbit::default(),
+            follow,
+            list: DrawList::default(),
+            states: Vec::new(),
+            posers: HashMap::new(),
+            models: app_models,
+            last_ms: None,
+            status,
+        })
+    }
+
+    /// One animation frame at `now` (ms) into a `w` × `h` canvas.
+    pub fn frame(&mut self, now: f64, w: i32, h: i32, pointer: &mut Pointer) {
+        let perf = web_sys::window().and_then(|w| w.performance());
+        let t0 = perf.as_ref().map_or(0.0, |p| p.now());
+        let dt = self.last_ms.map_or(0.0, |l| (now - l).clamp(0.0, 250.0)) / 1000.0;
+        self.last_ms = Some(now);
+        self.camera.drag(pointer.drag.0, pointer.drag.1);
+        self.camera.zoom(pointer.wheel);
+        pointer.drag = (0.0, 0.0);
+        pointer.wheel = 0.0;
+        let keys = pointer.keys;
+        match &mut self.mode {
+            Mode::Offline(o) => {
+                let input = keys.input(o.player_orientation(), o.player_speed);
+                let _ = o.set_input(input);
+                o.advance(dt);
+                o.states(&mut self.states);
+                self.status.own_position = o.player_position();
+                self.status.tick = o.world.tick();
+            }
+            Mode::Online(on) => {
+                online_frame(
+                    on,
+                    now,
+                    dt,
+                    keys,
+                    &mut self.gpu,
+                    &mut self.models,
+                    &mut self.posers,
+                    &mut self.status,
+                );
+                self.states.clear();
+                if let Some(t) = on.clock.now() {
+                    for (&id, track) in &on.tracks.tracks {
+                        let mut s = CharacterFrame::default();
+                        if track.sample(t, &mut s) {
+                            self.states.push((id, track.model, s));
+                        }
+                    }
+                }
+            }
+        }
+        self.status.characters = self.states.len();
+        // The camera follows the chosen character, else the visitor's own.
+        let follow = self.follow.or(self.status.own_character);
+        if let Some(s) = self.states.iter().find(|s| Some(s.0) == follow) {
+            let goal = s.2.root_position + Vec3::Y * 0.8;
+            let k = 1.0 - (-dt as f32 * 6.0).exp();
+            self.camera.target = if self.camera.target == Vec3::ZERO {
+                goal
+            } else {
+                self.camera.target.lerp(goal, k)
+            };
+        }
+        self.draw(w, h);
+        if let Some((x, y)) = pointer.click.take() {
+            let (o, d) = self.camera.ray(x, y, w as f32, h as f32);
+            if let Some(id) = pick(o, d, &self.list.pickables) {
+                self.follow = Some(id);
+            }
+        }
+        self.status.following = self.follow.or(self.status.own_character);
+        self.status.frames_drawn += 1;
+        if let Some(p) = perf {
+            let ms = p.now() - t0;
+            self.status.work_ms = if self.status.frames_drawn == 1 {
+                ms
+            } else {
+                0.95 * self.status.work_ms + 0.05 * ms
+            };
+        }
+    }
+
+    fn draw(&mut self, w: i32, h: i32) {
+        let width = self.asset_slots();
+        self.list.begin(width);
+        let terrain_row = self.list.identity_row();
+        for (id, key, state) in &self.states {
+            let asset = match &self.mode {
+                Mode::Offline(o) => o.assets.get(*key as usize),
+                Mode::Online(on) => on.client.asset(*key),
+            };
+            let Some(asset) = asset else { continue };
+            if state.rotations.len() != asset.model().skeleton.len() {
+                continue;
+            }
+            let poser = self
+                .posers
+                .entry(*key)
+                .or_insert_with(|| Poser::new(asset.model()));
+            self.list.character(*id, *key, asset, state, poser);
+        }
+        let vp = self.camera.projection(w as f32 / h.max(1) as f32) * self.camera.view();
+        self.gpu.draw(
+            w,
+            h,
+            vp,
+            self.camera.eye(),
+            &self.list,
+            Some(terrain_row),
+            &self.models,
+        );
+    }
+
+    fn asset_slots(&self) -> usize {
+        match &self.mode {
+            Mode::Offline(o) => o.assets.iter().map(|a| slots_needed(a.model())).max(),
+            Mode::Online(on) => on
+                .client
+                .assets()
+                .map(|(_, a)| slots_needed(a.model()))
+                .max(),
+        }
+        .unwrap_or(1)
+    }
+}
+
+/// The stream's part of a frame: handle what arrived, reconnect when due,
+/// advance the render clock, send the visitor's input.
+#[allow(clippy::too_many_arguments)]
+fn online_frame(
+    on: &mut Online,
+    now: f64,
+    dt: f64,
+    keys: Keys,
+    gpu: &mut Gpu,
+    models: &mut HashMap<u32, Rc<GpuModel>>,
+    posers: &mut HashMap<u32, Poser>,
+    status: &mut Status,
+) {
+    if on.reconnect_at.is_some_and(|t| now >= t) {
+        on.reconnect_at = None;
+        on.generation += 1;
+        on.client = StreamClient::new();
+        on.tracks.clear();
+        on.clock = Clock::default();
+        models.clear();
+        posers.clear();
+        match Socket::open(&on.url, on.generation, &on.inbox) {
+            Ok(s) => on.socket = Some(s),
+            Err(e) => fail(on, status, now, e),
+        }
+    }
+    let events: Vec<_> = on.inbox.borrow_mut().drain(..).collect();
+    for (generation, event) in events {
+        // Spawns and model downloads outlive a reconnect; socket events
+        // of an old connection do not.
+        let current = generation == on.generation;
+        match event {
+            NetEvent::Open if current => status.connected = true,
+            NetEvent::Text(text) if current => match on.client.text(&text) {
+                Ok(Control::Welcome(w, list)) => {
+                    if on.terrain.as_ref() != Some(&w.terrain) {
+                        match ground::mesh(&w.terrain) {
+                            Ok(m) => {
+                                if let Err(e) = gpu.set_terrain(&m) {
+                                    status.error = Some(e);
+                                }
+                            }
+                            Err(e) => status.error = Some(format!("the terrain: {e}")),
+                        }
+                        on.terrain = Some(w.terrain.clone());
+                    }
+                    load_models(on, gpu, models, status, now, list);
+                    if !on.spawn_requested {
+                        on.spawn_requested = true;
+                        request_spawn(&on.inbox, on.generation, w.world);
+                    }
+                }
+                Ok(Control::Models(list)) => load_models(on, gpu, models, status, now, list),
+                Ok(Control::Refused { code, message }) => {
+                    status.error = Some(format!("the server refused a message: {code}: {message}"))
+                }
+                Err(e) => fail(on, status, now, format!("a bad control message: {e}")),
+            },
+            NetEvent::Binary(bytes) if current => match on.client.frame(&bytes) {
+                Ok(Ok(update)) => {
+                    for (id, model, state) in update.characters {
+                        on.tracks.push(update.tick, id, model, state);
+                    }
+                    for id in update.removed {
+                        on.tracks.remove(id);
+                    }
+                    if let Some(s) = &on.socket {
+                        s.send(&update.ack);
+                    }
+                    status.frames_received += 1;
+                    status.tick = update.tick;
+                    if status
+                        .error
+                        .as_deref()
+                        .is_some_and(|e| e.starts_with("reconnecting"))
+                    {
+                        status.error = None;
+                    }
+                }
+                Ok(Err(_waiting)) => {}
+                Err(e) => fail(on, status, now, format!("a bad frame from the server: {e}")),
+            },
+            NetEvent::Closed(reason) if current => fail(on, status, now, reason),
+            NetEvent::Spawned(Ok((id, token))) => {
+                on.own = Some((id, token));
+                status.own_character = Some(id);
+            }
+            NetEvent::Spawned(Err(e)) => {
+                status.error = Some(format!("spawning your character: {e}"))
+            }
+            NetEvent::Glb(model, name, bytes) => {
+                let asset =
+                    bytes.and_then(|b| Asset::from_glb(&name, &b).map_err(|e| e.to_string()));
+                match asset {
+                    Ok(a) => {
+                        on.cache.insert(name, a.loco.clone());
+                        if current {
+                            add_asset(on, gpu, models, status, now, model, a);
+                        }
+                    }
+                    Err(e) => status.error = Some(format!("model '{name}': {e}")),
+                }
+            }
+            _ => {}
+        }
+    }
+    if let Some(newest) = on.tracks.newest_tick {
+        let hz = on.client.welcome().map_or(60.0, |w| w.tick_hz as f64);
+        on.clock.advance(dt, hz, newest);
+    }
+    // The visitor's character: its place, and the keys as its input.
+    let Some((id, token)) = on.own.clone() else {
+        return;
+    };
+    let Some(track) = on.tracks.tracks.get(&id) else {
+        return;
+    };
+    let Some(state) = track.newest() else { return };
+    status.own_position = Some(state.root_position);
+    let speed = on
+        .client
+        .asset(track.model)
+        .and_then(|a| Scale::of(&a.loco).ok())
+        .map_or(1.0, |s| s.walk_speed());
+    let input = keys.input(state.root_orientation, speed);
+    let due = match on.last_sent {
+        None => true,
+        Some((last, at)) => {
+            last != input || (input != PlayerInput::default() && now - at >= RESEND_MS)
+        }
+    };
+    if due {
+        if let Some(s) = &on.socket {
+            let msg = ClientMessage::Input {
+                character: id,
+                token,
+                velocity: input.velocity.to_array(),
+                turn: input.turn,
+            };
+            s.send(&msg.to_json());
+            on.last_sent = Some((input, now));
+        }
+    }
+}
+
+/// Shows `why`, drops the connection and reconnects shortly.
+fn fail(on: &mut Online, status: &mut Status, now: f64, why: String) {
+    status.error = Some(format!("reconnecting: {why}"));
+    status.connected = false;
+    status.reconnects += 1;
+    on.socket = None;
+    on.generation += 1;
+    on.reconnect_at = Some(now + RECONNECT_MS);
+}
+
+fn load_models(
+    on: &mut Online,
+    gpu: &mut Gpu,
+    models: &mut HashMap<u32, Rc<GpuModel>>,
+    status: &mut Status,
+    now: f64,
+    list: Vec<ModelInfo>,
+) {
+    for info in list {
+        if let Some(loco) = on.cache.get(&info.name) {
+            match Asset::new(&info.name, loco.clone()) {
+                Ok(a) => add_asset(on, gpu, models, status, now, info.model, a),
+                Err(e) => status.error = Some(e.to_string()),
+            }
+        } else if footfall::demo::NAMES.contains(&info.name.as_str()) {
+            match Asset::builtin(&info.name) {
+                Ok(a) => {
+                    on.cache.insert(info.name.clone(), a.loco.clone());
+                    add_asset(on, gpu, models, status, now, info.model, a);
+                }
+                Err(e) => status.error = Some(format!("built-in '{}': {e}", info.name)),
+            }
+        } else {
+            // An upload: the server's own file, analysed here as there.
+            let inbox = on.inbox.clone();
+            let generation = on.generation;
+            wasm_bindgen_futures::spawn_local(async move {
+                let url = format!("api/v1/models/{}/glb", info.name);
+                let r = match fetch(&url, None).await {
+                    Ok((200, bytes)) => Ok(bytes),
+                    Ok((code, _)) => Err(format!("GET {url}: HTTP {code}")),
+                    Err(e) => Err(e),
+                };
+                inbox
+                    .borrow_mut()
+                    .push_back((generation, NetEvent::Glb(info.model, info.name, r)));
+            });
+        }
+    }
+}
+
+fn add_asset(
+    on: &mut Online,
+    gpu: &mut Gpu,
+    models: &mut HashMap<u32, Rc<GpuModel>>,
+    status: &mut Status,
+    now: f64,
+    key: u32,
+    asset: Asset,
+) {
+    let gpu_model = gpu.model(&asset.name, asset.model());
+    match gpu_model {
+        Ok(m) => {
+            models.insert(key, m);
+        }
+        Err(e) => status.error = Some(e),
+    }
+    if let Err(e) = on.client.add_asset(key, asset) {
+        fail(on, status, now, e.to_string());
+    }
+}
+
+/// `POST /api/v1/worlds/{world}/characters` for the visitor's biped.
+fn request_spawn(inbox: &Inbox, generation: u32, world: u32) {
+    let inbox = inbox.clone();
+    wasm_bindgen_futures::spawn_local(async move {
+        let body = serde_json::json!({
+            "model": "biped",
+            "position": [PLAYER_START.x, 0.0, PLAYER_START.z],
+            "controller": "player",
+        })
+        .to_string();
+        let url = format!("api/v1/worlds/{world}/characters");
+        let r = match fetch(&url, Some(&body)).await {
+            Ok((201, bytes)) => serde_json::from_slice::<serde_json::Value>(&bytes)
+                .ok()
+                .and_then(|v| {
+                    Some((
+                        v["id"].as_u64()? as u32,
+                        v["control_token"].as_str()?.to_owned(),
+                    ))
+                })
+                .ok_or_else(|| "an unexpected answer".to_owned()),
+            Ok((code, bytes)) => Err(format!("HTTP {code}: {}", String::from_utf8_lossy(&bytes))),
+            Err(e) => Err(e),
+        };
+        inbox
+            .borrow_mut()
+            .push_back((generation, NetEvent::Spawned(r)));
+    });
+}

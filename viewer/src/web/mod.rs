@@ -1,0 +1,159 @@
+//! The browser entry point: find the canvas and WebGL2, wire the keyboard
+//! and mouse, and run [`app::App::frame`] on every animation frame.
+
+mod app;
+mod gpu;
+mod net;
+mod shaders;
+mod status;
+
+use app::{App, Pointer};
+use std::{cell::RefCell, rc::Rc};
+use wasm_bindgen::{closure::Closure, prelude::wasm_bindgen, JsCast, JsValue};
+use web_sys::{HtmlCanvasElement, KeyboardEvent, MouseEvent, WebGl2RenderingContext, WheelEvent};
+
+/// A press and release closer than this (pixels) is a click, not a drag.
+const CLICK_SLOP: f32 = 4.0;
+
+#[wasm_bindgen(start)]
+pub fn start() -> Result<(), JsValue> {
+    std::panic::set_hook(Box::new(|info| {
+        let msg = format!("the viewer crashed: {info}");
+        web_sys::console::error_1(&JsValue::from_str(&msg));
+        status::fatal(true, &msg);
+    }));
+    let window = web_sys::window().ok_or("no window")?;
+    let document = window.document().ok_or("no document")?;
+    let canvas: HtmlCanvasElement = document
+        .get_element_by_id("view")
+        .ok_or("no #view canvas")?
+        .dyn_into()?;
+    let gl = match canvas.get_context("webgl2") {
+        Ok(Some(ctx)) => ctx.dyn_into::<WebGl2RenderingContext>()?,
+        _ => {
+            status::fatal(false, "this browser has no WebGL2: the viewer cannot draw");
+            return Ok(());
+        }
+    };
+    let offline = window
+        .location()
+        .search()
+        .unwrap_or_default()
+        .trim_start_matches('?')
+        .split('&')
+        .any(|p| p == "offline" || p.starts_with("offline="));
+    let gpu = match gpu::Gpu::new(gl) {
+        Ok(g) => g,
+        Err(e) => {
+            status::fatal(true, &e);
+            return Ok(());
+        }
+    };
+    let app = match App::new(gpu, offline, Default::default()) {
+        Ok(a) => Rc::new(RefCell::new(a)),
+        Err(e) => {
+            status::fatal(true, &e);
+            return Ok(());
+        }
+    };
+    let pointer = Rc::new(RefCell::new(Pointer::default()));
+    listen(&window, &canvas, &pointer)?;
+    run(window, canvas, app, pointer);
+    Ok(())
+}
+
+fn on<E: JsCast + 'static>(
+    target: &web_sys::EventTarget,
+    name: &str,
+    f: impl FnMut(E) + 'static,
+) -> Result<(), JsValue> {
+    let mut f = f;
+    let c = Closure::<dyn FnMut(JsValue)>::new(move |e: JsValue| f(e.unchecked_into()));
+    target.add_event_listener_with_callback(name, c.as_ref().unchecked_ref())?;
+    c.forget(); // listeners live as long as the page
+    Ok(())
+}
+
+fn listen(
+    window: &web_sys::Window,
+    canvas: &HtmlCanvasElement,
+    pointer: &Rc<RefCell<Pointer>>,
+) -> Result<(), JsValue> {
+    for (name, down) in [("keydown", true), ("keyup", false)] {
+        let p = pointer.clone();
+        on(window, name, move |e: KeyboardEvent| {
+            if p.borrow_mut().keys.set(&e.code(), down) {
+                e.prevent_default();
+            }
+        })?;
+    }
+    // Keys held while the page loses focus would stick.
+    let p = pointer.clone();
+    on(window, "blur", move |_: web_sys::Event| {
+        p.borrow_mut().keys = Default::default()
+    })?;
+    let press = Rc::new(RefCell::new(None::<(f32, f32, f32)>));
+    let (p, pr) = (pointer.clone(), press.clone());
+    on(canvas, "mousedown", move |e: MouseEvent| {
+        *pr.borrow_mut() = Some((e.offset_x() as f32, e.offset_y() as f32, 0.0));
+        let _ = &p;
+    })?;
+    let (p, pr) = (pointer.clone(), press.clone());
+    on(canvas, "mousemove", move |e: MouseEvent| {
+        if e.buttons() & 1 == 1 {
+            let (dx, dy) = (e.movement_x() as f32, e.movement_y() as f32);
+            let mut p = p.borrow_mut();
+            p.drag.0 += dx;
+            p.drag.1 += dy;
+            if let Some(start) = pr.borrow_mut().as_mut() {
+                start.2 += dx.abs() + dy.abs();
+            }
+        }
+    })?;
+    let (p, pr) = (pointer.clone(), press);
+    on(canvas, "mouseup", move |e: MouseEvent| {
+        if let Some((_, _, moved)) = pr.borrow_mut().take() {
+            if moved < CLICK_SLOP {
+                p.borrow_mut().click = Some((e.offset_x() as f32, e.offset_y() as f32));
+            }
+        }
+    })?;
+    let p = pointer.clone();
+    on(canvas, "wheel", move |e: WheelEvent| {
+        e.prevent_default();
+        p.borrow_mut().wheel += e.delta_y() as f32;
+    })?;
+    Ok(())
+}
+
+/// requestAnimationFrame, forever: resize the canvas to its box, run a
+/// frame, publish the status.
+fn run(
+    window: web_sys::Window,
+    canvas: HtmlCanvasElement,
+    app: Rc<RefCell<App>>,
+    pointer: Rc<RefCell<Pointer>>,
+) {
+    let slot: Rc<RefCell<Option<Closure<dyn FnMut(f64)>>>> = Rc::new(RefCell::new(None));
+    let again = slot.clone();
+    let w2 = window.clone();
+    *slot.borrow_mut() = Some(Closure::new(move |now: f64| {
+        let (cw, ch) = (canvas.client_width().max(1), canvas.client_height().max(1));
+        if canvas.width() != cw as u32 || canvas.height() != ch as u32 {
+            canvas.set_width(cw as u32);
+            canvas.set_height(ch as u32);
+        }
+        {
+            let mut app = app.borrow_mut();
+            app.frame(now, cw, ch, &mut pointer.borrow_mut());
+            app.status.publish();
+        }
+        if let Some(cb) = again.borrow().as_ref() {
+            let _ = w2.request_animation_frame(cb.as_ref().unchecked_ref());
+        }
+    }));
+    let first = slot.borrow();
+    if let Some(cb) = first.as_ref() {
+        let _ = window.request_animation_frame(cb.as_ref().unchecked_ref());
+    }
+}
