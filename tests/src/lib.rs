@@ -231,7 +231,7 @@ pub mod stream {
     use footfall::wire::{self, Baselines, ClientMessage, DecodedFrame, Layout, ServerMessage};
     use std::collections::HashMap;
     use std::net::TcpStream;
-    use std::time::{Duration, Instant};
+    use std::time::Duration;
     use tungstenite::{stream::MaybeTlsStream, Message, WebSocket};
 
     pub struct Client {
@@ -369,13 +369,33 @@ pub mod stream {
             Ok(frame)
         }
 
-        /// Reads frames for `seconds`, calling `each` on every one.
-        pub fn frames_for(&mut self, seconds: f32, mut each: impl FnMut(&DecodedFrame)) {
-            let end = Instant::now() + Duration::from_secs_f32(seconds);
-            while Instant::now() < end {
+        /// Reads frames until `ticks` simulation ticks have passed since
+        /// the first one read (by the frames' tick numbers, so a slow
+        /// machine waits longer rather than seeing less), calling `each`
+        /// on every one.
+        pub fn for_ticks(&mut self, ticks: u64, mut each: impl FnMut(&DecodedFrame)) {
+            let mut first = None;
+            loop {
                 match self.read() {
-                    Some(Got::Frame(f)) => each(&f),
+                    Some(Got::Frame(f)) => {
+                        each(&f);
+                        let start = *first.get_or_insert(f.header.tick);
+                        if f.header.tick >= start + ticks {
+                            return;
+                        }
+                    }
                     Some(Got::Text) => {}
+                    None => panic!("the stream closed"),
+                }
+            }
+        }
+
+        /// Reads frames until one of tick `tick` or later, and returns it.
+        pub fn until_tick(&mut self, tick: u64) -> DecodedFrame {
+            loop {
+                match self.read() {
+                    Some(Got::Frame(f)) if f.header.tick >= tick => return f,
+                    Some(_) => {}
                     None => panic!("the stream closed"),
                 }
             }

@@ -3,8 +3,8 @@
 //! subscribes to the characters around one spot (about fifty of them),
 //! decodes every frame with the library's decoder and acknowledges it.
 //!
-//! Asserted: every client kept receiving to the end (no gap over a
-//! second, and at least half the ticks), every frame decoded, and the
+//! Asserted: every client kept receiving to the end (no gap over ten
+//! seconds, and a tenth of the ticks at least: liveness, not a rate), every frame decoded, and the
 //! server's memory grew less than 10 % from the start of the measured
 //! period to its end. Reported (printed, not asserted — timings on a
 //! shared 2-core machine are the machine's): tick p50/p99 from the

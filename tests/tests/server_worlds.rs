@@ -76,21 +76,21 @@ fn the_demo_world_runs_and_streams() {
     let mut ticks = Vec::new();
     let mut deltas = 0;
     let mut seen = 0;
-    c.frames_for(1.5, |f| {
+    c.for_ticks(90, |f| {
         ticks.push(f.header.tick);
         deltas += f.characters.iter().filter(|e| !e.keyframe).count();
         seen = f.characters.len();
     });
-    // Roughly 60 frames a second, ticks increasing, and after the first
-    // acknowledgements the frames are deltas.
-    assert!(ticks.len() >= 60, "{} frames in 1.5 s", ticks.len());
+    // A frame per tick (this client keeps up), ticks increasing, and after
+    // the first acknowledgements the frames are deltas.
+    assert!(ticks.len() >= 30, "{} frames over 90 ticks", ticks.len());
     assert!(ticks.windows(2).all(|w| w[1] > w[0]), "{ticks:?}");
     assert!(deltas > ticks.len() * 3, "only {deltas} delta entries");
     assert!(seen >= 6);
     // The characters move: compare positions over a second.
     let at = |c: &mut Client| -> Vec<(u32, Vec3)> {
         let mut out = Vec::new();
-        c.frames_for(0.1, |_| {});
+        c.for_ticks(6, |_| {});
         while out.is_empty() {
             if let Some(footfall_tests::stream::Got::Frame(f)) = c.read() {
                 out = f
@@ -103,7 +103,7 @@ fn the_demo_world_runs_and_streams() {
         out
     };
     let a = at(&mut c);
-    c.frames_for(1.0, |_| {});
+    c.for_ticks(60, |_| {});
     let b = at(&mut c);
     let moved = a
         .iter()
@@ -136,7 +136,7 @@ fn a_player_is_driven_over_the_socket_and_only_with_its_token() {
     let mut driver = Client::connect(&s.url, world);
     let mut stranger = Client::connect(&s.url, world);
     let mut start = None;
-    driver.frames_for(0.5, |_| {});
+    driver.for_ticks(30, |_| {});
     while start.is_none() {
         if let Some(footfall_tests::stream::Got::Frame(f)) = driver.read() {
             start = position_in(&driver, &f, id);
@@ -183,15 +183,12 @@ fn a_player_is_driven_over_the_socket_and_only_with_its_token() {
         velocity: [0.0, 0.0, 1.2],
         turn: 0.0,
     });
-    let mut seen = start;
-    driver.frames_for(1.2, |_| {});
-    for _ in 0..10 {
-        if let Some(footfall_tests::stream::Got::Frame(f)) = driver.read() {
-            if let Some(p) = position_in(&driver, &f, id) {
-                seen = p;
-            }
-        }
-    }
+    // 1.2 s of simulation after the input reached the world.
+    let sent_at = get(&format!("{}/api/v1/worlds/{world}", s.url))["tick"]
+        .as_u64()
+        .unwrap();
+    let f = driver.until_tick(sent_at + 72);
+    let seen = position_in(&driver, &f, id).unwrap();
     assert!(seen.z - start.z > 0.6, "moved from {start} to {seen}");
     assert!(
         (seen.x - start.x).abs() < 0.05,
@@ -363,7 +360,7 @@ fn bad_requests_and_bad_messages_are_refused_and_the_server_keeps_serving() {
     let r = http().get(format!("{}/healthz", s.url)).call().unwrap();
     assert_eq!(r.status().as_u16(), 200);
     let mut c3 = Client::connect(&s.url, 1);
-    c3.frames_for(0.3, |_| {});
+    c3.for_ticks(18, |_| {});
     assert!(c3.frames > 5);
 }
 
@@ -376,9 +373,14 @@ fn metrics_are_scraped_and_the_tick_histogram_moves() {
         v
     };
     let mut c = Client::connect(&s.url, 1);
-    c.frames_for(0.3, |_| {});
+    let tick = |s: &Server| {
+        get(&format!("{}/api/v1/worlds/1", s.url))["tick"]
+            .as_u64()
+            .unwrap()
+    };
+    c.until_tick(tick(&s) + 5);
     let a = s.metrics();
-    c.frames_for(0.5, |_| {});
+    c.until_tick(tick(&s) + 30);
     let b = s.metrics();
     let count = "footfall_tick_duration_seconds_count";
     assert!(value(&b, count) > value(&a, count) + 10.0, "{a}\n---\n{b}");

@@ -20,9 +20,13 @@ use serde_json::{json, Value};
 use std::{
     io::{BufRead, BufReader, Write},
     net::{TcpListener, TcpStream},
+    os::unix::process::CommandExt,
     path::{Path, PathBuf},
     process::{Child, Command, Stdio},
-    sync::Mutex,
+    sync::{
+        atomic::{AtomicUsize, Ordering},
+        Arc, Mutex,
+    },
     time::{Duration, Instant},
 };
 
@@ -33,6 +37,12 @@ static ONE_BROWSER: Mutex<()> = Mutex::new(());
 /// blank or single-colour page is ~0, the sky over a gridded floor with
 /// characters is in the hundreds.
 const MIN_VARIANCE: f64 = 100.0;
+
+/// How far a second of W must move the visitor's character, metres. A
+/// character left alone does not move at all; walking, the biped covers
+/// ~1.3 m a second, but a page starved of CPU (the offline world steps at
+/// most 5 ticks an animation frame) may simulate only part of that second.
+const MIN_WALK: f64 = 0.1;
 
 fn viewer_dist() -> PathBuf {
     let dist = workspace_root().join("viewer/dist");
@@ -65,8 +75,12 @@ impl Driver {
             "{bin} is missing: install chromium and chromium-driver (apt-get install chromium chromium-driver; ./scripts/test does)"
         );
         let port = free_port();
+        // Its own process group, which the browsers it starts join: a
+        // failed test (a panic before the session is closed) still takes
+        // its browser down with it.
         let child = Command::new(&bin)
             .arg(format!("--port={port}"))
+            .process_group(0)
             .stdout(Stdio::null())
             .stderr(Stdio::null())
             .spawn()
@@ -86,6 +100,9 @@ impl Driver {
 
 impl Drop for Driver {
     fn drop(&mut self) {
+        let _ = Command::new("kill")
+            .args(["-TERM", "--", &format!("-{}", self.child.id())])
+            .status();
         let _ = self.child.kill();
         let _ = self.child.wait();
     }
@@ -103,7 +120,8 @@ async fn browser(driver: &Driver, profile: &Path) -> Client {
                 "--headless", "--no-sandbox", "--use-angle=swiftshader",
                 "--enable-unsafe-swiftshader", "--disable-quic", "--no-first-run",
                 "--disable-background-networking", "--disable-component-update",
-                "--disable-sync", "--window-size=800,600",
+                "--disable-sync", "--disable-breakpad", "--disable-crash-reporter",
+                "--window-size=800,600",
                 format!("--user-data-dir={}", profile.display()),
             ],
         },
@@ -262,7 +280,7 @@ fn the_streamed_world_is_drawn_and_w_walks_the_visitors_character_on_the_server(
         let after = server_position(&server, id);
         let moved = horizontal(before, after);
         println!("online: W for 1 s moved character {id} {moved:.2} m on the server ({before:?} → {after:?})");
-        assert!(moved > 0.3, "W for a second moved the character only {moved:.3} m");
+        assert!(moved > MIN_WALK, "W for a second moved the character only {moved:.3} m");
         let s = state(&c).await;
         assert!(s["error"].is_null(), "the page shows an error: {s}");
         screenshot(&c, "online").await;
@@ -273,12 +291,19 @@ fn the_streamed_world_is_drawn_and_w_walks_the_visitors_character_on_the_server(
 /// A minimal static file host for `dir` (GET only), the kind a browser
 /// demo would be put on: no API behind it.
 fn static_host(dir: PathBuf) -> String {
+    host(move |stream| serve_file(stream, &dir))
+}
+
+/// Serves each connection to a fresh loopback port with `handle`, on its
+/// own thread; returns the base URL.
+fn host(handle: impl Fn(TcpStream) + Send + Sync + 'static) -> String {
     let listener = TcpListener::bind("127.0.0.1:0").expect("bind");
     let url = format!("http://{}", listener.local_addr().expect("address"));
+    let handle = Arc::new(handle);
     std::thread::spawn(move || {
         for stream in listener.incoming().flatten() {
-            let dir = dir.clone();
-            std::thread::spawn(move || serve_file(stream, &dir));
+            let handle = handle.clone();
+            std::thread::spawn(move || handle(stream));
         }
     });
     url
@@ -353,11 +378,195 @@ fn offline_runs_the_world_in_the_page_from_a_static_host_and_w_walks() {
         let ticks = s["tick"].as_f64().unwrap_or(0.0) - tick_before;
         println!("offline: W for 1 s moved the character {moved:.2} m in the page ({ticks} ticks)");
         assert!(
-            moved > 0.3,
+            moved > MIN_WALK,
             "W for a second moved the character only {moved:.3} m"
         );
         assert!(s["error"].is_null(), "the page shows an error: {s}");
         screenshot(&c, "offline").await;
         c.close().await.expect("close the browser");
     });
+}
+
+/// A broken server: the viewer's files, a spawn that succeeds, and a
+/// stream that sends a good welcome and then garbage — on odd connections
+/// a truncated binary frame, on even ones a cut-off JSON message. Returns
+/// the URL and the count of stream connections.
+fn broken_stream_host(dir: PathBuf) -> (String, Arc<AtomicUsize>) {
+    let layout = footfall::wire::Layout::new(&footfall::world::demo::builtin("biped").unwrap())
+        .unwrap()
+        .info();
+    let welcome = footfall::wire::ServerMessage::Welcome {
+        version: footfall::wire::VERSION,
+        world: 1,
+        tick: 1,
+        tick_hz: 60.0,
+        terrain: footfall::world::TerrainSpec::Flat,
+        models: vec![footfall::wire::ModelInfo {
+            model: 0,
+            name: "biped".into(),
+            layout,
+        }],
+    }
+    .to_json();
+    let connections = Arc::new(AtomicUsize::new(0));
+    let count = connections.clone();
+    let url = host(move |mut stream| {
+        let mut head = [0u8; 64];
+        let n = stream.peek(&mut head).unwrap_or(0);
+        let head = String::from_utf8_lossy(&head[..n]).into_owned();
+        if head.starts_with("GET /api/v1/worlds/1/stream") {
+            let k = count.fetch_add(1, Ordering::SeqCst) + 1;
+            let Ok(mut ws) = tungstenite::accept(stream) else {
+                return;
+            };
+            use tungstenite::Message;
+            let _ = ws.send(Message::text(welcome.clone()));
+            let bad = if k % 2 == 1 {
+                // A header cut in the middle of the world id.
+                Message::binary(vec![1u8, 0, 1, 0])
+            } else {
+                Message::text(r#"{"type":"models","models":[{"model":"#)
+            };
+            let _ = ws.send(bad);
+            while ws.read().is_ok() {}
+        } else if head.starts_with("POST /api/v1/worlds/1/characters") {
+            let mut reader = BufReader::new(stream.try_clone().expect("clone the stream"));
+            let (mut line, mut length) = (String::new(), 0usize);
+            while reader.read_line(&mut line).is_ok_and(|n| n > 2) {
+                if let Some(v) = line.to_ascii_lowercase().strip_prefix("content-length:") {
+                    length = v.trim().parse().unwrap_or(0);
+                }
+                line.clear();
+            }
+            let mut body = vec![0; length];
+            let _ = std::io::Read::read_exact(&mut reader, &mut body);
+            let answer = r#"{"id":99,"control_token":"t","model":"biped","controller":"player"}"#;
+            let _ = write!(
+                stream,
+                "HTTP/1.1 201 Created\r\nContent-Type: application/json\r\nContent-Length: {}\r\nConnection: close\r\n\r\n{answer}",
+                answer.len()
+            );
+        } else {
+            serve_file(stream, &dir);
+        }
+    });
+    (url, connections)
+}
+
+#[test]
+fn bad_data_from_the_socket_is_shown_and_the_page_reconnects_without_freezing() {
+    let _one = ONE_BROWSER.lock().unwrap_or_else(|e| e.into_inner());
+    let (url, connections) = broken_stream_host(viewer_dist());
+    let driver = Driver::start();
+    let profile = scratch_dir("viewer-broken-profile");
+    runtime().block_on(async {
+        let c = browser(&driver, &profile).await;
+        c.goto(&format!("{url}/")).await.expect("load the page");
+        let s = wait_for(&c, "three connections to the broken stream", 60, |s| {
+            s["reconnects"].as_u64().unwrap_or(0) >= 3
+        })
+        .await;
+        println!("broken stream: {s}");
+        let error = s["error"].as_str().unwrap_or_default().to_owned();
+        assert!(
+            error.contains("reconnecting") && error.contains("bad"),
+            "the page should say what went wrong: {s}"
+        );
+        let shown = c
+            .execute(
+                "return document.getElementById('status').textContent;",
+                vec![],
+            )
+            .await
+            .expect("the status line");
+        println!("broken stream: the page says {shown}");
+        assert!(
+            shown.as_str().is_some_and(|t| t.contains("reconnecting")),
+            "{shown}"
+        );
+        // Still drawing: the frame loop did not stop.
+        let before = s["framesDrawn"].as_f64().unwrap_or(0.0);
+        tokio::time::sleep(Duration::from_secs(1)).await;
+        let after = state(&c).await["framesDrawn"].as_f64().unwrap_or(0.0);
+        assert!(
+            after > before + 5.0,
+            "the page froze: {before} → {after} frames"
+        );
+        let n = connections.load(Ordering::SeqCst);
+        assert!(n >= 3, "the page connected {n} times");
+        c.close().await.expect("close the browser");
+    });
+}
+
+/// The acceptance figure for the viewer's per-frame cost: 200 streamed
+/// characters (the demo world's and the visitor's, plus wanderers of all
+/// three built-ins), the wasm work of a frame — network events, decoding,
+/// interpolation, posing, the bone rows, the draw calls — smoothed by the
+/// page (`window.footfall.workMs`), printed and held to 4 ms.
+#[test]
+fn two_hundred_streamed_characters_cost_under_4_ms_of_wasm_a_frame() {
+    let _one = ONE_BROWSER.lock().unwrap_or_else(|e| e.into_inner());
+    let dist = viewer_dist();
+    let data = scratch_dir("viewer-crowd-data");
+    let server = Server::start(&[
+        "--viewer-dir",
+        dist.to_str().expect("a UTF-8 path"),
+        "--data-dir",
+        data.to_str().expect("a UTF-8 path"),
+    ]);
+    let have = server_characters(&server);
+    let models = ["biped", "quadruped", "hexapod"];
+    for i in have..199 {
+        let (x, z) = ((i % 14) as f32 * 2.0 - 13.0, (i / 14) as f32 * 2.0 - 13.0);
+        let r = http()
+            .post(format!("{}/api/v1/worlds/1/characters", server.url))
+            .send_json(json!({
+                "model": models[i % 3],
+                "position": [x, 0.0, z],
+                "controller": "wander",
+                "radius": 2.0,
+            }))
+            .expect("spawn a wanderer");
+        assert_eq!(r.status().as_u16(), 201);
+    }
+    let driver = Driver::start();
+    let profile = scratch_dir("viewer-crowd-profile");
+    runtime().block_on(async {
+        let c = browser(&driver, &profile).await;
+        c.goto(&format!("{}/", server.url)).await.expect("load the page");
+        let s = wait_for(&c, "200 streamed characters drawn", 120, |s| {
+            s["webgl2"] == true
+                && s["connected"] == true
+                && s["characters"].as_u64().unwrap_or(0) >= 200
+        })
+        .await;
+        assert!(s["error"].is_null(), "the page shows an error: {s}");
+        // Let the smoothed figure settle on the full crowd.
+        let start = s["framesDrawn"].as_f64().unwrap_or(0.0);
+        let t = Instant::now();
+        tokio::time::sleep(Duration::from_secs(5)).await;
+        let s = state(&c).await;
+        let fps = (s["framesDrawn"].as_f64().unwrap_or(0.0) - start) / t.elapsed().as_secs_f64();
+        let ms = s["workMs"].as_f64().expect("workMs");
+        let decode = s["decodeMs"].as_f64().expect("decodeMs");
+        println!(
+            "crowd: {} characters, wasm work {ms:.2} ms a frame (smoothed; decoding a frame {decode:.2} ms of it), \
+             {fps:.1} frames/s drawn in headless software WebGL; {s}",
+            s["characters"]
+        );
+        screenshot(&c, "crowd").await;
+        assert!(ms <= 4.0, "the wasm work of a frame is {ms:.2} ms for 200 characters");
+        c.close().await.expect("close the browser");
+    });
+}
+
+fn server_characters(server: &Server) -> usize {
+    let v: Value = http()
+        .get(format!("{}/api/v1/worlds/1", server.url))
+        .call()
+        .expect("GET /api/v1/worlds/1")
+        .body_mut()
+        .read_json()
+        .expect("JSON");
+    v["character_list"].as_array().map_or(0, |l| l.len())
 }

@@ -155,10 +155,16 @@ impl HostedWorld {
         self.stop.store(true, Ordering::Relaxed);
     }
 
-    fn publish(&self, s: Arc<Snapshot>) {
+    /// Publishes `s`; returns the buffers of the snapshot it pushed out
+    /// of the history, when no one holds that one any more.
+    fn publish(&self, s: Arc<Snapshot>) -> Option<Vec<snapshot::Entry>> {
+        let mut recycled = None;
         if let Ok(mut h) = self.history.lock() {
             if h.len() == HISTORY {
-                h.pop_front();
+                recycled = h
+                    .pop_front()
+                    .and_then(|old| Arc::try_unwrap(old).ok())
+                    .map(Snapshot::into_entries);
             }
             h.push_back(s.clone());
             // A snapshot past the clients' queues is only a baseline now:
@@ -169,6 +175,7 @@ impl HostedWorld {
         }
         // No receivers is fine: nobody is watching.
         let _ = self.frames.send(s);
+        recycled
     }
 
     fn stopped(&self) -> bool {

@@ -70,22 +70,56 @@ pub struct Snapshot {
 }
 
 impl Snapshot {
-    /// The state of `world` after its tick.
-    pub fn capture(world: &World, slots: &[ModelSlot], dt: f32) -> Self {
-        let entries = world
-            .agents()
+    /// The state of `world` after its tick, written into `recycled`'s
+    /// buffers when given (an old snapshot's entries nobody holds any
+    /// more): once warm, a tick allocates no per-character state, so the
+    /// server's memory stays flat however long it runs.
+    pub fn capture(
+        world: &World,
+        slots: &[ModelSlot],
+        dt: f32,
+        recycled: Option<Vec<Entry>>,
+    ) -> Self {
+        thread_local! {
+            static FRAME: std::cell::RefCell<CharacterFrame> = std::cell::RefCell::new(CharacterFrame::default());
+        }
+        let agents = world.agents();
+        let mut entries = recycled.unwrap_or_default();
+        entries.truncate(agents.len());
+        let reused = entries.len();
+        entries
+            .par_iter_mut()
+            .zip(&agents[..reused])
+            .for_each(|(e, a)| {
+                if let Some(slot) = slots.get(a.model) {
+                    FRAME.with_borrow_mut(|f| {
+                        f.capture_into(&a.character);
+                        e.q.from_frame_into(f, &slot.layout);
+                    });
+                }
+                e.id = a.id;
+                e.slot = a.model as u32;
+                e.position = a.character.root_position;
+            });
+        let fresh: Vec<Entry> = agents[reused..]
             .par_iter()
             .filter_map(|a| {
-                let layout = &slots.get(a.model)?.layout;
-                let frame = CharacterFrame::capture(&a.character);
+                let slot = slots.get(a.model)?;
+                let q = FRAME.with_borrow_mut(|f| {
+                    f.capture_into(&a.character);
+                    Quantized::from_frame(f, &slot.layout)
+                });
                 Some(Entry {
                     id: a.id,
                     slot: a.model as u32,
                     position: a.character.root_position,
-                    q: Quantized::from_frame(&frame, layout),
+                    q,
                 })
             })
             .collect();
+        entries.extend(fresh);
+        // Characters of a model slot without a layout cannot be sent.
+        entries.retain(|e| slots.get(e.slot as usize).is_some());
         let tick = world.tick();
         Self {
             tick,
@@ -93,6 +127,11 @@ impl Snapshot {
             entries,
             encoded: Mutex::new(HashMap::new()),
         }
+    }
+
+    /// Gives back the entries' buffers for the next capture.
+    pub fn into_entries(self) -> Vec<Entry> {
+        self.entries
     }
 
     /// The entry of character `id`.

@@ -26,6 +26,8 @@ pub fn run(hosted: Arc<HostedWorld>, mut world: World, commands: mpsc::Receiver<
     // Ticks run, and the tick slot (deadline index) the next one is due in.
     let mut slot: u64 = 0;
     let mut characters = 0i64;
+    // An old snapshot's buffers, to capture the next one into.
+    let mut recycled = None;
     while !hosted.stopped() {
         let due = start + Duration::from_secs_f64(slot as f64 / hz);
         let now = Instant::now();
@@ -42,8 +44,8 @@ pub fn run(hosted: Arc<HostedWorld>, mut world: World, commands: mpsc::Receiver<
         apply(&hosted, &mut world, &commands);
         world.step_with(dt, |agents, one| agents.par_iter_mut().for_each(one));
         let layouts = hosted.layouts();
-        let snapshot = Snapshot::capture(&world, &layouts, dt);
-        hosted.publish(Arc::new(snapshot));
+        let snapshot = Snapshot::capture(&world, &layouts, dt, recycled.take());
+        recycled = hosted.publish(Arc::new(snapshot));
         let spent = t0.elapsed();
         hosted.metrics.tick_seconds.observe(spent.as_secs_f64());
         hosted.metrics.ticks.inc();
