@@ -60,6 +60,14 @@ fn the_demo_world_runs_and_streams() {
     for m in ["biped", "quadruped", "hexapod"] {
         assert!(models.contains(&m), "{models:?}");
     }
+    let controllers: Vec<&str> = list
+        .iter()
+        .map(|c| c["controller"].as_str().unwrap())
+        .collect();
+    assert!(
+        controllers.contains(&"path") && controllers.contains(&"wander"),
+        "{controllers:?}"
+    );
 
     let mut c = Client::connect(&s.url, 1);
     let Some(ServerMessage::Welcome {

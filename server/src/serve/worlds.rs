@@ -112,7 +112,6 @@ pub async fn get(
     Path(id): Path<u32>,
 ) -> Result<Json<WorldDetail>, ApiError> {
     let w = find(&state, id)?;
-    let owners = w.owners.lock().map_err(ApiError::internal)?.clone();
     let slots = w.layouts();
     let character_list = w
         .latest()
@@ -124,7 +123,7 @@ pub async fn get(
                     model: slots
                         .get(e.slot as usize)
                         .map_or_else(String::new, |m| m.id.clone()),
-                    controller: owners.get(&e.id).map_or("wander", |o| o.controller),
+                    controller: e.controller,
                     position: e.position.to_array(),
                 })
                 .collect()

@@ -21,6 +21,8 @@ pub struct Entry {
     pub slot: u32,
     /// Root position, world space (for interest tests).
     pub position: Vec3,
+    /// Its controller's kind (`player`, `wander`, `path`).
+    pub controller: &'static str,
     pub q: Quantized,
 }
 
@@ -113,6 +115,7 @@ impl Snapshot {
                     id: a.id,
                     slot: a.model as u32,
                     position: a.character.root_position,
+                    controller: a.controller.kind(),
                     q,
                 })
             })
