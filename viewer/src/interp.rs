@@ -59,15 +59,20 @@ impl Track {
         }
     }
 
-    /// Adds the state at `tick` (ignored if not newer than the last).
-    pub fn push(&mut self, tick: u64, state: CharacterFrame) {
+    /// Adds the state at `tick` (ignored if not newer than the last);
+    /// returns the state it no longer needs (the oldest, or `state` itself
+    /// if ignored) so its buffers can be reused.
+    pub fn push(&mut self, tick: u64, state: CharacterFrame) -> Option<CharacterFrame> {
         if self.states.back().is_some_and(|(t, _)| *t >= tick) {
-            return;
+            return Some(state);
         }
-        if self.states.len() == KEEP {
-            self.states.pop_front();
-        }
+        let old = if self.states.len() == KEEP {
+            self.states.pop_front().map(|s| s.1)
+        } else {
+            None
+        };
         self.states.push_back((tick, state));
+        old
     }
 
     pub fn newest(&self) -> Option<&CharacterFrame> {
@@ -83,9 +88,9 @@ impl Track {
         };
         let i = self.states.partition_point(|(tick, _)| (*tick as f64) <= t);
         if i == 0 {
-            out.clone_from(&self.states[0].1);
+            copy(&self.states[0].1, out);
         } else if i == self.states.len() {
-            out.clone_from(&last.1);
+            copy(&last.1, out);
         } else {
             let (t0, a) = &self.states[i - 1];
             let (t1, b) = &self.states[i];
@@ -100,7 +105,7 @@ impl Track {
 /// rotations by shortest-path slerp; the discrete parts (leg phases,
 /// footprints) and the clock-like fields from the nearer one.
 pub fn lerp(a: &CharacterFrame, b: &CharacterFrame, s: f32, out: &mut CharacterFrame) {
-    out.clone_from(if s < 0.5 { a } else { b });
+    copy(if s < 0.5 { a } else { b }, out);
     out.root_position = a.root_position.lerp(b.root_position, s);
     out.root_orientation = a.root_orientation.slerp(b.root_orientation, s);
     for ((o, x), y) in out.rotations.iter_mut().zip(&a.rotations).zip(&b.rotations) {
@@ -116,11 +121,27 @@ pub fn lerp(a: &CharacterFrame, b: &CharacterFrame, s: f32, out: &mut CharacterF
     }
 }
 
+/// `src` into `dst`, reusing `dst`'s buffers (a derived `clone_from`
+/// would allocate fresh ones: this runs per character per frame).
+pub fn copy(src: &CharacterFrame, dst: &mut CharacterFrame) {
+    dst.root_position = src.root_position;
+    dst.root_orientation = src.root_orientation;
+    dst.rotations.clone_from(&src.rotations);
+    dst.translations.clone_from(&src.translations);
+    dst.phase = src.phase;
+    dst.cycle_duration = src.cycle_duration;
+    dst.weights.clone_from(&src.weights);
+    dst.legs.clone_from(&src.legs);
+}
+
 /// Every streamed character's track.
 #[derive(Default)]
 pub struct Tracks {
     pub tracks: BTreeMap<u32, Track>,
     pub newest_tick: Option<u64>,
+    /// States the tracks let go of, for the decoder to fill again: a
+    /// steady stream then allocates nothing per frame.
+    pub spare: Vec<CharacterFrame>,
 }
 
 impl Tracks {
@@ -129,7 +150,9 @@ impl Tracks {
         if t.model != model {
             *t = Track::new(model);
         }
-        t.push(tick, state);
+        if let Some(old) = t.push(tick, state) {
+            self.spare.push(old);
+        }
         self.newest_tick = Some(self.newest_tick.map_or(tick, |n| n.max(tick)));
     }
 
@@ -179,6 +202,17 @@ mod tests {
         t.sample(50.0, &mut out);
         assert_eq!(out.root_position.x, 2.0);
         assert!(!Track::new(0).sample(1.0, &mut out));
+    }
+
+    /// `copy` leaves nothing of the old state behind, whatever the sizes.
+    #[test]
+    fn copy_is_a_full_copy() {
+        let mut dst = at(5.0, 2.0);
+        dst.rotations.extend([Quat::IDENTITY; 3]);
+        dst.weights = vec![1.0; 4];
+        let src = at(1.0, 0.5);
+        copy(&src, &mut dst);
+        assert_eq!(dst, src);
     }
 
     #[test]

@@ -4,17 +4,20 @@
 //! itself with `?offline`) with WebGL2. Everything but the browser glue is
 //! plain Rust, tested natively: the protocol client ([`stream`]), the
 //! interpolation of streamed characters ([`interp`]), model assets
-//! ([`assets`]), what to draw per frame ([`scene`]), the terrain's triangles
-//! ([`ground`]), the orbit camera ([`camera`]), keyboard steering
-//! ([`controls`]), the in-browser world ([`offline`]), and the GPU-side data
-//! ([`vertex`], [`skinning`]). The wasm entry point and WebGL live in `web`
-//! (wasm32 only).
+//! ([`assets`]), what to draw per frame ([`scene`]), the terrain's
+//! triangles ([`ground`]), the footprint debug view ([`markers`]), the
+//! network panel's figures ([`netstats`]), the orbit camera ([`camera`]),
+//! keyboard steering ([`controls`]), the in-browser world ([`offline`]),
+//! and the GPU-side data ([`vertex`], [`skinning`]). The wasm entry point
+//! and WebGL live in `web` (wasm32 only).
 
 pub mod assets;
 pub mod camera;
 pub mod controls;
 pub mod ground;
 pub mod interp;
+pub mod markers;
+pub mod netstats;
 pub mod offline;
 pub mod scene;
 pub mod skinning;

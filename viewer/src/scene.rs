@@ -4,7 +4,7 @@
 //! draw item per mesh pointing at its row. The GPU side then needs one
 //! texture upload per frame and one uniform per draw.
 
-use crate::{assets::Asset, skinning};
+use crate::{assets::Asset, markers, skinning};
 use footfall::{wire::CharacterFrame, Attachment, Model, ModelSpace, Pose};
 use glam::{Mat4, Vec3};
 
@@ -67,6 +67,8 @@ pub struct DrawList {
     pub bones: Vec<f32>,
     pub items: Vec<DrawItem>,
     pub pickables: Vec<Pickable>,
+    /// Footprint slabs (the debug view), each with its row.
+    pub markers: Vec<(markers::Kind, u32)>,
 }
 
 impl DrawList {
@@ -76,6 +78,7 @@ impl DrawList {
         self.bones.clear();
         self.items.clear();
         self.pickables.clear();
+        self.markers.clear();
     }
 
     pub fn rows(&self) -> usize {
@@ -136,6 +139,12 @@ impl DrawList {
             centre: state.root_position + up * leg,
             radius: leg,
         });
+    }
+
+    /// A footprint slab placed by `m`.
+    pub fn marker(&mut self, kind: markers::Kind, m: Mat4) {
+        let row = self.row(std::iter::once(m));
+        self.markers.push((kind, row));
     }
 
     /// A row holding the identity (for the terrain).

@@ -7,8 +7,8 @@
 use crate::assets::Asset;
 use footfall::{
     wire::{
-        decode_into, Baselines, CharacterFrame, ClientMessage, DecodedFrame, ModelInfo,
-        ServerMessage,
+        decode_header, decode_into, Baselines, CharacterFrame, ClientMessage, DecodedFrame,
+        ModelInfo, ServerMessage,
     },
     world::TerrainSpec,
     Error,
@@ -51,10 +51,17 @@ pub struct Update {
     pub ack: String,
 }
 
-/// A frame was skipped rather than decoded: a model it may use is still
-/// loading. Not an error; it is simply not acknowledged.
+/// Why a frame was dropped rather than decoded. Neither is an error: the
+/// frame is simply not acknowledged, and the server goes on coding
+/// against what we did acknowledge (or keyframes, once that is gone).
 #[derive(Debug, PartialEq)]
-pub struct Waiting;
+pub enum Skipped {
+    /// A model it may use is still loading.
+    Loading,
+    /// It is a delta against a tick we no longer hold (PROTOCOL.md §5: a
+    /// lost baseline is dropped, not fatal).
+    LostBaseline(u64),
+}
 
 /// The protocol state of one connection.
 pub struct StreamClient {
@@ -173,12 +180,18 @@ impl StreamClient {
         self.welcome.is_some() && self.announced.keys().all(|m| self.assets.contains_key(m))
     }
 
-    /// A binary frame. `Ok(Err(Waiting))` while models are loading (the
-    /// frame is dropped unacknowledged; the server then keeps sending
-    /// keyframes or deltas against what we did acknowledge). A frame that
-    /// does not decode is an error for the caller to show; the state
+    /// A binary frame. `Ok(Err(Skipped))` while models are loading or for
+    /// a delta against a tick no longer held (see [`Skipped`]). A frame
+    /// that does not decode is an error for the caller to show; the state
     /// stays as it was, so later frames still decode.
-    pub fn frame(&mut self, bytes: &[u8]) -> Result<Result<Update, Waiting>, Error> {
+    ///
+    /// The states are written into buffers taken from `spare` (states the
+    /// caller no longer needs), so a steady stream allocates nothing.
+    pub fn frame(
+        &mut self,
+        bytes: &[u8],
+        spare: &mut Vec<CharacterFrame>,
+    ) -> Result<Result<Update, Skipped>, Error> {
         let Some(welcome) = &self.welcome else {
             return Err(Error::Wire {
                 at: 0,
@@ -186,7 +199,12 @@ impl StreamClient {
             });
         };
         if !self.ready() {
-            return Ok(Err(Waiting));
+            return Ok(Err(Skipped::Loading));
+        }
+        if let Some(b) = decode_header(bytes)?.baseline {
+            if !self.baselines.has_tick(b) {
+                return Ok(Err(Skipped::LostBaseline(b)));
+            }
         }
         let assets = &self.assets;
         let baselines = &self.baselines;
@@ -214,7 +232,11 @@ impl StreamClient {
             .frame
             .characters
             .iter()
-            .map(|c| (c.id, c.model, c.q.to_frame(&self.assets[&c.model].layout)))
+            .map(|c| {
+                let mut f = spare.pop().unwrap_or_default();
+                c.q.to_frame_into(&self.assets[&c.model].layout, &mut f);
+                (c.id, c.model, f)
+            })
             .collect();
         Ok(Ok(Update {
             tick: h.tick,
@@ -273,16 +295,22 @@ mod tests {
     fn welcome_models_frames_and_acks() {
         let asset = Asset::builtin("biped").unwrap();
         let mut c = StreamClient::new();
-        assert!(c.frame(&[1, 0]).is_err(), "a frame before the welcome");
+        assert!(
+            c.frame(&[1, 0], &mut Vec::new()).is_err(),
+            "a frame before the welcome"
+        );
         let Control::Welcome(w, models) = c.text(&welcome_json(&asset.layout)).unwrap() else {
             panic!("not a welcome")
         };
         assert_eq!((w.world, w.tick_hz), (1, 60.0));
         assert_eq!(models.len(), 1);
         let (bytes, q) = frame_bytes(&asset, 11, 1.5, None);
-        assert_eq!(c.frame(&bytes).unwrap().unwrap_err(), Waiting);
+        assert_eq!(
+            c.frame(&bytes, &mut Vec::new()).unwrap().unwrap_err(),
+            Skipped::Loading
+        );
         c.add_asset(0, asset).unwrap();
-        let u = c.frame(&bytes).unwrap().unwrap();
+        let u = c.frame(&bytes, &mut Vec::new()).unwrap().unwrap();
         assert_eq!(u.tick, 11);
         assert_eq!(u.ack, r#"{"type":"ack","tick":11}"#);
         assert_eq!(u.characters.len(), 1);
@@ -290,8 +318,19 @@ mod tests {
         // A delta against the acknowledged tick decodes too.
         let asset = c.asset(0).unwrap();
         let (delta, _) = frame_bytes(asset, 12, 1.6, Some((11, &q)));
-        let u = c.frame(&delta).unwrap().unwrap();
+        let u = c.frame(&delta, &mut Vec::new()).unwrap().unwrap();
         assert!((u.characters[0].2.root_position.x - 1.6).abs() < 1e-3);
+        // A delta against a tick we never decoded is dropped, not fatal,
+        // and the next good frame still decodes.
+        let asset = c.asset(0).unwrap();
+        let (lost, _) = frame_bytes(asset, 13, 1.7, Some((5, &q)));
+        assert_eq!(
+            c.frame(&lost, &mut Vec::new()).unwrap().unwrap_err(),
+            Skipped::LostBaseline(5)
+        );
+        let asset = c.asset(0).unwrap();
+        let (key, _) = frame_bytes(asset, 14, 1.8, None);
+        assert!(c.frame(&key, &mut Vec::new()).unwrap().is_ok());
         // A second welcome is refused.
         let again = welcome_json(&c.asset(0).unwrap().layout);
         assert!(c.text(&again).is_err());
@@ -307,13 +346,16 @@ mod tests {
         let (bytes, _) = frame_bytes(&asset, 11, 0.5, None);
         c.add_asset(0, asset).unwrap();
         for cut in 0..bytes.len() {
-            assert!(c.frame(&bytes[..cut]).is_err(), "cut at {cut}");
+            assert!(
+                c.frame(&bytes[..cut], &mut Vec::new()).is_err(),
+                "cut at {cut}"
+            );
         }
         let mut garbled = bytes.clone();
         garbled[0] = 9;
-        assert!(c.frame(&garbled).is_err());
+        assert!(c.frame(&garbled, &mut Vec::new()).is_err());
         assert!(c.text("{not json").is_err());
-        assert!(c.frame(&bytes).unwrap().is_ok());
+        assert!(c.frame(&bytes, &mut Vec::new()).unwrap().is_ok());
     }
 
     #[test]

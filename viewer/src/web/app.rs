@@ -12,7 +12,9 @@ use crate::{
     camera::{pick, Orbit},
     controls::Keys,
     ground,
-    interp::{Clock, Tracks},
+    interp::{Clock, Tracks, DELAY_TICKS},
+    markers,
+    netstats::NetStats,
     offline::{Offline, PLAYER_START},
     scene::{slots_needed, DrawList, Poser},
     stream::{Control, StreamClient},
@@ -29,6 +31,9 @@ use std::{collections::HashMap, rc::Rc, sync::Arc};
 /// Milliseconds before reconnecting after an error or a closed socket.
 const RECONNECT_MS: f64 = 1000.0;
 
+/// How often the round trip is measured, ms.
+const PROBE_MS: f64 = 2000.0;
+
 /// While a steering key is held the input is re-sent this often (ms), as
 /// the heading it is relative to turns.
 const RESEND_MS: f64 = 100.0;
@@ -41,6 +46,10 @@ pub struct Pointer {
     pub wheel: f32,
     /// A click (press and release without dragging) at canvas pixels.
     pub click: Option<(f32, f32)>,
+    /// Debug view: footprint markers (key F).
+    pub show_markers: bool,
+    /// The network panel (key N).
+    pub show_net: bool,
 }
 
 /// The streamed world.
@@ -60,6 +69,9 @@ struct Online {
     cache: HashMap<String, Arc<Locomotion>>,
     last_sent: Option<(PlayerInput, f64)>,
     terrain: Option<TerrainSpec>,
+    net: NetStats,
+    /// When the next round-trip probe goes out, ms.
+    probe_at: f64,
 }
 
 enum Mode {
@@ -77,6 +89,10 @@ pub struct App {
     posers: HashMap<u32, Poser>,
     models: HashMap<u32, Rc<GpuModel>>,
     last_ms: Option<f64>,
+    show_markers: bool,
+    /// The bone row the terrain is drawn with (the identity).
+    terrain_row: u32,
+    marker_scratch: Vec<(markers::Kind, glam::Mat4)>,
     pub status: Status,
 }
 
@@ -127,6 +143,8 @@ impl App {
                 cache: HashMap::new(),
                 last_sent: None,
                 terrain: None,
+                net: NetStats::default(),
+                probe_at: 0.0,
             }))
         };
         let follow = status.own_character;
@@ -140,6 +158,9 @@ impl App {
             posers: HashMap::new(),
             models: app_models,
             last_ms: None,
+            show_markers: false,
+            terrain_row: 0,
+            marker_scratch: Vec::new(),
             status,
         })
     }
@@ -155,6 +176,8 @@ impl App {
         pointer.drag = (0.0, 0.0);
         pointer.wheel = 0.0;
         let keys = pointer.keys;
+        self.show_markers = pointer.show_markers;
+        self.status.show_net = pointer.show_net;
         match &mut self.mode {
             Mode::Offline(o) => {
                 let input = keys.input(o.player_orientation(), o.player_speed);
@@ -175,15 +198,21 @@ impl App {
                     &mut self.posers,
                     &mut self.status,
                 );
-                self.states.clear();
+                // Sampled into the buffers of the last frame's states, so a
+                // steady crowd allocates nothing here.
+                let mut n = 0;
                 if let Some(t) = on.clock.now() {
+                    self.states
+                        .resize_with(on.tracks.tracks.len(), Default::default);
                     for (&id, track) in &on.tracks.tracks {
-                        let mut s = CharacterFrame::default();
-                        if track.sample(t, &mut s) {
-                            self.states.push((id, track.model, s));
+                        let s = &mut self.states[n];
+                        if track.sample(t, &mut s.2) {
+                            (s.0, s.1) = (id, track.model);
+                            n += 1;
                         }
                     }
                 }
+                self.states.truncate(n);
             }
         }
         self.status.characters = self.states.len();
@@ -198,7 +227,9 @@ impl App {
                 self.camera.target.lerp(goal, k)
             };
         }
-        self.draw(w, h);
+        self.pose();
+        let t1 = perf.as_ref().map_or(0.0, |p| p.now());
+        self.submit(w, h);
         if let Some((x, y)) = pointer.click.take() {
             let (o, d) = self.camera.ray(x, y, w as f32, h as f32);
             if let Some(id) = pick(o, d, &self.list.pickables) {
@@ -208,19 +239,22 @@ impl App {
         self.status.following = self.follow.or(self.status.own_character);
         self.status.frames_drawn += 1;
         if let Some(p) = perf {
-            let ms = p.now() - t0;
-            self.status.work_ms = if self.status.frames_drawn == 1 {
-                ms
-            } else {
-                0.95 * self.status.work_ms + 0.05 * ms
-            };
+            let t2 = p.now();
+            smooth(&mut self.status.work_ms, t2 - t0);
+            smooth(&mut self.status.update_ms, t1 - t0);
+            smooth(&mut self.status.draw_ms, t2 - t1);
+            let t = &mut self.status.totals;
+            t.work_ms += t2 - t0;
+            t.update_ms += t1 - t0;
+            t.draw_ms += t2 - t1;
         }
     }
 
-    fn draw(&mut self, w: i32, h: i32) {
+    /// Poses every character into the draw list (the bone rows).
+    fn pose(&mut self) {
         let width = self.asset_slots();
         self.list.begin(width);
-        let terrain_row = self.list.identity_row();
+        self.terrain_row = self.list.identity_row();
         for (id, key, state) in &self.states {
             let asset = match &self.mode {
                 Mode::Offline(o) => o.assets.get(*key as usize),
@@ -235,7 +269,18 @@ impl App {
                 .entry(*key)
                 .or_insert_with(|| Poser::new(asset.model()));
             self.list.character(*id, *key, asset, state, poser);
+            if self.show_markers {
+                self.marker_scratch.clear();
+                markers::of(state, &mut self.marker_scratch);
+                for &(kind, m) in &self.marker_scratch {
+                    self.list.marker(kind, m);
+                }
+            }
         }
+    }
+
+    /// Hands the frame to WebGL.
+    fn submit(&mut self, w: i32, h: i32) {
         let vp = self.camera.projection(w as f32 / h.max(1) as f32) * self.camera.view();
         self.gpu.draw(
             w,
@@ -243,7 +288,7 @@ impl App {
             vp,
             self.camera.eye(),
             &self.list,
-            Some(terrain_row),
+            Some(self.terrain_row),
             &self.models,
         );
     }
@@ -288,7 +333,19 @@ fn online_frame(
         }
     }
     let events: Vec<_> = on.inbox.borrow_mut().drain(..).collect();
-    for (generation, event) in events {
+    // Only the newest frame of the batch is decoded: the server codes each
+    // frame against the tick we acknowledged, not against the previous
+    // frame, so the older ones can be dropped, and a slow page (a hidden
+    // tab, a software renderer) does not fall further behind decoding
+    // frames it would never draw.
+    let newest_binary = events
+        .iter()
+        .rposition(|(g, e)| *g == on.generation && matches!(e, NetEvent::Binary(_)));
+    for (i, (generation, event)) in events.into_iter().enumerate() {
+        if matches!(event, NetEvent::Binary(_)) && Some(i) != newest_binary {
+            status.frames_skipped += 1;
+            continue;
+        }
         // Spawns and model downloads outlive a reconnect; socket events
         // of an old connection do not.
         let current = generation == on.generation;
@@ -319,30 +376,36 @@ fn online_frame(
                 }
                 Err(e) => fail(on, status, now, format!("a bad control message: {e}")),
             },
-            NetEvent::Binary(bytes) if current => match on.client.frame(&bytes) {
-                Ok(Ok(update)) => {
-                    for (id, model, state) in update.characters {
-                        on.tracks.push(update.tick, id, model, state);
+            NetEvent::Binary(bytes) if current => {
+                status.totals.frames_decoded += 1;
+                match timed(&mut status.decode_ms, &mut status.totals.decode_ms, || {
+                    on.client.frame(&bytes, &mut on.tracks.spare)
+                }) {
+                    Ok(Ok(update)) => {
+                        on.net.frame(now, bytes.len());
+                        for (id, model, state) in update.characters {
+                            on.tracks.push(update.tick, id, model, state);
+                        }
+                        for id in update.removed {
+                            on.tracks.remove(id);
+                        }
+                        if let Some(s) = &on.socket {
+                            s.send(&update.ack);
+                        }
+                        status.frames_received += 1;
+                        status.tick = update.tick;
+                        if status
+                            .error
+                            .as_deref()
+                            .is_some_and(|e| e.starts_with("reconnecting"))
+                        {
+                            status.error = None;
+                        }
                     }
-                    for id in update.removed {
-                        on.tracks.remove(id);
-                    }
-                    if let Some(s) = &on.socket {
-                        s.send(&update.ack);
-                    }
-                    status.frames_received += 1;
-                    status.tick = update.tick;
-                    if status
-                        .error
-                        .as_deref()
-                        .is_some_and(|e| e.starts_with("reconnecting"))
-                    {
-                        status.error = None;
-                    }
+                    Ok(Err(_skipped)) => status.frames_skipped += 1,
+                    Err(e) => fail(on, status, now, format!("a bad frame from the server: {e}")),
                 }
-                Ok(Err(_waiting)) => {}
-                Err(e) => fail(on, status, now, format!("a bad frame from the server: {e}")),
-            },
+            }
             NetEvent::Closed(reason) if current => fail(on, status, now, reason),
             NetEvent::Spawned(Ok((id, token))) => {
                 on.own = Some((id, token));
@@ -351,6 +414,7 @@ fn online_frame(
             NetEvent::Spawned(Err(e)) => {
                 status.error = Some(format!("spawning your character: {e}"))
             }
+            NetEvent::RoundTrip(ms) => on.net.rtt_ms = Some(ms),
             NetEvent::Glb(model, name, bytes) => {
                 let asset =
                     bytes.and_then(|b| Asset::from_glb(&name, &b).map_err(|e| e.to_string()));
@@ -369,8 +433,20 @@ fn online_frame(
     }
     if let Some(newest) = on.tracks.newest_tick {
         let hz = on.client.welcome().map_or(60.0, |w| w.tick_hz as f64);
-        on.clock.advance(dt, hz, newest);
+        let t = on.clock.advance(dt, hz, newest);
+        on.net.delay_ms = Some((newest as f64 - t) / hz * 1000.0);
     }
+    if now >= on.probe_at && status.connected {
+        on.probe_at = now + PROBE_MS;
+        probe_round_trip(&on.inbox, on.generation);
+    }
+    let (fps, bps) = on.net.rates(now);
+    status.net = Some(super::status::Net {
+        frames_per_second: fps,
+        bytes_per_second: bps,
+        rtt_ms: on.net.rtt_ms,
+        delay_ms: on.net.delay_ms.unwrap_or(DELAY_TICKS / 60.0 * 1000.0),
+    });
     // The visitor's character: its place, and the keys as its input.
     let Some((id, token)) = on.own.clone() else {
         return;
@@ -506,4 +582,44 @@ fn request_spawn(inbox: &Inbox, generation: u32, world: u32) {
             .borrow_mut()
             .push_back((generation, NetEvent::Spawned(r)));
     });
+}
+
+/// Times a `GET /healthz` (the stream has no ping of its own): the round
+/// trip to the server through the same host and port.
+fn probe_round_trip(inbox: &Inbox, generation: u32) {
+    let inbox = inbox.clone();
+    wasm_bindgen_futures::spawn_local(async move {
+        let Some(perf) = web_sys::window().and_then(|w| w.performance()) else {
+            return;
+        };
+        let t0 = perf.now();
+        if let Ok((200, _)) = fetch("healthz", None).await {
+            inbox
+                .borrow_mut()
+                .push_back((generation, NetEvent::RoundTrip(perf.now() - t0)));
+        }
+    });
+}
+
+/// Runs `f`, folding its time (ms) into the smoothed figure `into` and
+/// the running `total`.
+fn timed<T>(into: &mut f64, total: &mut f64, f: impl FnOnce() -> T) -> T {
+    let perf = web_sys::window().and_then(|w| w.performance());
+    let t0 = perf.as_ref().map_or(0.0, |p| p.now());
+    let r = f();
+    if let Some(p) = perf {
+        let ms = p.now() - t0;
+        smooth(into, ms);
+        *total += ms;
+    }
+    r
+}
+
+/// An exponential average of a timing, ms (the first sample taken as is).
+fn smooth(into: &mut f64, ms: f64) {
+    *into = if *into == 0.0 {
+        ms
+    } else {
+        0.9 * *into + 0.1 * ms
+    };
 }

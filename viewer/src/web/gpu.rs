@@ -2,7 +2,7 @@
 //! by the browser, the per-frame bone texture, and drawing a `DrawList`.
 
 use super::shaders;
-use crate::{scene::DrawList, vertex};
+use crate::{markers, scene::DrawList, vertex};
 use footfall::{Mesh, Model};
 use glam::{Mat4, Vec3};
 use std::{cell::RefCell, collections::HashMap, rc::Rc};
@@ -47,6 +47,8 @@ pub struct Gpu {
     /// By model name, so a reconnect reuses the uploads.
     models: HashMap<String, Rc<GpuModel>>,
     terrain: Option<GpuMesh>,
+    /// The footprint slab, once per colour: footprint, next.
+    markers: Vec<GpuMesh>,
 }
 
 fn compile(gl: &Gl, kind: u32, src: &str) -> Result<web_sys::WebGlShader, String> {
@@ -115,7 +117,7 @@ impl Gpu {
         )
         .map_err(|e| format!("{e:?}"))?;
         gl.enable(Gl::DEPTH_TEST);
-        Ok(Self {
+        let mut gpu = Self {
             gl,
             program,
             u,
@@ -123,7 +125,14 @@ impl Gpu {
             white,
             models: HashMap::new(),
             terrain: None,
-        })
+            markers: Vec::new(),
+        };
+        let cube = markers::cube();
+        for colour in [[0.1, 0.75, 0.2, 1.0], [1.0, 0.45, 0.05, 1.0]] {
+            let m = gpu.upload(&cube, colour, None)?;
+            gpu.markers.push(m);
+        }
+        Ok(gpu)
     }
 
     fn upload(
@@ -319,6 +328,15 @@ impl Gpu {
             let textures = model.textures.borrow();
             let tex = mesh.image.and_then(|i| textures.get(&i));
             self.draw_mesh(mesh, item.row, tex);
+        }
+        for &(kind, row) in &list.markers {
+            let i = match kind {
+                markers::Kind::Footprint => 0,
+                markers::Kind::Next => 1,
+            };
+            if let Some(m) = self.markers.get(i) {
+                self.draw_mesh(m, row, None);
+            }
         }
         gl.bind_vertex_array(None);
     }

@@ -82,8 +82,16 @@ fn listen(
     for (name, down) in [("keydown", true), ("keyup", false)] {
         let p = pointer.clone();
         on(window, name, move |e: KeyboardEvent| {
-            if p.borrow_mut().keys.set(&e.code(), down) {
+            let mut p = p.borrow_mut();
+            let code = e.code();
+            if p.keys.set(&code, down) {
                 e.prevent_default();
+            } else if down && !e.repeat() {
+                match code.as_str() {
+                    "KeyF" => p.show_markers = !p.show_markers,
+                    "KeyN" => p.show_net = !p.show_net,
+                    _ => {}
+                }
             }
         })?;
     }

@@ -15,6 +15,8 @@ pub enum NetEvent {
     Closed(String),
     /// The visitor's character was spawned: id and control token.
     Spawned(Result<(u32, String), String>),
+    /// A measured round trip, ms.
+    RoundTrip(f64),
     /// An uploaded model's GLB, for model id.
     Glb(u32, String, Result<Vec<u8>, String>),
 }

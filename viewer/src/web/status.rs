@@ -20,7 +20,41 @@ pub struct Status {
     /// Per-frame work in wasm (input, decode, interpolate, pose, upload,
     /// draw calls), smoothed, ms.
     pub work_ms: f64,
+    /// Of which: the world's update (network events, decoding,
+    /// interpolation, posing, the bone rows), and handing the frame to
+    /// WebGL (bone upload, draw calls).
+    pub update_ms: f64,
+    pub draw_ms: f64,
+    /// Running totals, ms, for averages over any interval (a test reads
+    /// them twice): work, update and decoding (per `frames_decoded`).
+    pub totals: Totals,
+    /// Decoding one frame (all its characters), smoothed, ms.
+    pub decode_ms: f64,
+    /// Frames dropped undecoded (older ones of a batch, lost baselines,
+    /// models loading).
+    pub frames_skipped: u64,
     pub error: Option<String>,
+    /// The network panel (online only).
+    pub net: Option<Net>,
+    pub show_net: bool,
+}
+
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Totals {
+    pub work_ms: f64,
+    pub update_ms: f64,
+    pub draw_ms: f64,
+    pub decode_ms: f64,
+    pub frames_decoded: u64,
+}
+
+/// The network panel's figures.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Net {
+    pub frames_per_second: f64,
+    pub bytes_per_second: f64,
+    pub rtt_ms: Option<f64>,
+    pub delay_ms: f64,
 }
 
 fn set(o: &js_sys::Object, k: &str, v: JsValue) {
@@ -49,6 +83,21 @@ impl Status {
         set(&o, "ownCharacter", opt_u32(self.own_character));
         set(&o, "following", opt_u32(self.following));
         set(&o, "workMs", self.work_ms.into());
+        set(&o, "decodeMs", self.decode_ms.into());
+        set(&o, "updateMs", self.update_ms.into());
+        set(&o, "drawMs", self.draw_ms.into());
+        let t = js_sys::Object::new();
+        set(&t, "workMs", self.totals.work_ms.into());
+        set(&t, "updateMs", self.totals.update_ms.into());
+        set(&t, "drawMs", self.totals.draw_ms.into());
+        set(&t, "decodeMs", self.totals.decode_ms.into());
+        set(
+            &t,
+            "framesDecoded",
+            (self.totals.frames_decoded as f64).into(),
+        );
+        set(&o, "totals", t.into());
+        set(&o, "framesSkipped", (self.frames_skipped as f64).into());
         let pos = self.own_position.map_or(JsValue::NULL, |p| {
             js_sys::Array::of3(&p.x.into(), &p.y.into(), &p.z.into()).into()
         });
@@ -60,10 +109,39 @@ impl Status {
                 .as_deref()
                 .map_or(JsValue::NULL, JsValue::from_str),
         );
+        if let Some(n) = self.net {
+            let net = js_sys::Object::new();
+            set(&net, "framesPerSecond", n.frames_per_second.into());
+            set(&net, "bytesPerSecond", n.bytes_per_second.into());
+            set(&net, "rttMs", n.rtt_ms.map_or(JsValue::NULL, JsValue::from));
+            set(&net, "delayMs", n.delay_ms.into());
+            set(&o, "net", net.into());
+        }
         set(&window, "footfall", o.into());
         if self.frames_drawn % 15 == 1 {
             self.show(&window);
+            self.show_net(&window);
         }
+    }
+
+    fn show_net(&self, window: &web_sys::Window) {
+        let Some(el) = window.document().and_then(|d| d.get_element_by_id("net")) else {
+            return;
+        };
+        let text = match (self.show_net, self.net) {
+            (true, Some(n)) => format!(
+                "round trip {} · {:.0} frames/s · {:.1} kB/s · drawn {:.0} ms behind · frame work {:.2} ms",
+                n.rtt_ms.map_or("–".into(), |r| format!("{r:.0} ms")),
+                n.frames_per_second,
+                n.bytes_per_second / 1000.0,
+                n.delay_ms,
+                self.work_ms
+            ),
+            (true, None) => format!("offline · frame work {:.2} ms", self.work_ms),
+            (false, _) => String::new(),
+        };
+        el.set_text_content(Some(&text));
+        let _ = el.set_attribute("class", if self.show_net { "shown" } else { "" });
     }
 
     fn show(&self, window: &web_sys::Window) {
@@ -76,11 +154,11 @@ impl Status {
         let line = match &self.error {
             Some(e) => format!("⚠ {e}"),
             None if self.mode == "offline" => format!(
-                "offline · {} characters · tick {} · WASD drives your character · drag to turn the camera, wheel to zoom, click a character to follow it",
+                "offline · {} characters · tick {} · WASD drives your character · drag to turn the camera, wheel to zoom, click a character to follow it · F footprints · N network",
                 self.characters, self.tick
             ),
             None if self.connected => format!(
-                "connected · {} characters · tick {} · WASD drives your character · drag to turn the camera, wheel to zoom, click a character to follow it",
+                "connected · {} characters · tick {} · WASD drives your character · drag to turn the camera, wheel to zoom, click a character to follow it · F footprints · N network",
                 self.characters, self.tick
             ),
             None => "connecting…".to_owned(),
