@@ -116,12 +116,7 @@ fn a_player_moves_by_its_input_and_only_a_player_takes_input() {
     let mut w = World::new(TerrainSpec::Flat).unwrap();
     let slot = w.add_model(Arc::new(world::demo::builtin("biped").unwrap()));
     let id = w
-        .spawn(
-            slot,
-            Vec3::ZERO,
-            Quat::IDENTITY,
-            Controller::Player(PlayerInput::default()),
-        )
+        .spawn(slot, Vec3::ZERO, Quat::IDENTITY, Controller::player())
         .unwrap();
     for _ in 0..60 {
         w.step(DT);

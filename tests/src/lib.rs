@@ -418,3 +418,72 @@ pub mod stream {
         Frame(DecodedFrame),
     }
 }
+
+/// A TCP proxy on a loopback port that forwards every connection to
+/// `upstream` (`http://IP:PORT`) with `delay` added in each direction:
+/// a real network's latency between a browser and the server, for the
+/// real page and the real server on either side. Bytes keep their order;
+/// each chunk is held until `delay` after it arrived. Returns
+/// `http://127.0.0.1:PORT`. Runs until the test process ends.
+pub fn delaying_proxy(upstream: &str, delay: std::time::Duration) -> String {
+    use std::net::{TcpListener, TcpStream};
+    let target: std::net::SocketAddr = upstream
+        .trim_start_matches("http://")
+        .parse()
+        .expect("http://IP:PORT");
+    let listener = TcpListener::bind("127.0.0.1:0").expect("bind the proxy");
+    let url = format!("http://{}", listener.local_addr().expect("an address"));
+    std::thread::spawn(move || {
+        for client in listener.incoming() {
+            let Ok(client) = client else { continue };
+            let Ok(server) = TcpStream::connect(target) else {
+                continue;
+            };
+            let _ = client.set_nodelay(true);
+            let _ = server.set_nodelay(true);
+            let (c2, s2) = match (client.try_clone(), server.try_clone()) {
+                (Ok(c), Ok(s)) => (c, s),
+                _ => continue,
+            };
+            pump(client, server, delay);
+            pump(s2, c2, delay);
+        }
+    });
+    url
+}
+
+/// Copies `from` to `to`, each chunk `delay` late (a reader thread stamps
+/// chunks, a writer thread releases them when due).
+fn pump(mut from: std::net::TcpStream, mut to: std::net::TcpStream, delay: std::time::Duration) {
+    use std::io::{Read, Write};
+    use std::time::Instant;
+    let (tx, rx) = std::sync::mpsc::channel::<(Instant, Vec<u8>)>();
+    std::thread::spawn(move || {
+        let mut buf = vec![0u8; 64 * 1024];
+        loop {
+            match from.read(&mut buf) {
+                Ok(0) | Err(_) => return,
+                Ok(n) => {
+                    if tx
+                        .send((Instant::now() + delay, buf[..n].to_vec()))
+                        .is_err()
+                    {
+                        return;
+                    }
+                }
+            }
+        }
+    });
+    std::thread::spawn(move || {
+        while let Ok((due, bytes)) = rx.recv() {
+            let now = Instant::now();
+            if due > now {
+                std::thread::sleep(due - now);
+            }
+            if to.write_all(&bytes).is_err() {
+                break;
+            }
+        }
+        let _ = to.shutdown(std::net::Shutdown::Write);
+    });
+}

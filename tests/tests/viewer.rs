@@ -243,6 +243,18 @@ fn server_position(server: &Server, id: u64) -> [f64; 3] {
     xyz(&c["position"])
 }
 
+/// The real server serving the built viewer, with its own data dir.
+fn viewer_server(tag: &str) -> Server {
+    let dist = viewer_dist();
+    let data = scratch_dir(&format!("viewer-{tag}-data"));
+    Server::start(&[
+        "--viewer-dir",
+        dist.to_str().expect("a UTF-8 path"),
+        "--data-dir",
+        data.to_str().expect("a UTF-8 path"),
+    ])
+}
+
 fn runtime() -> tokio::runtime::Runtime {
     tokio::runtime::Builder::new_current_thread()
         .enable_all()
@@ -253,14 +265,7 @@ fn runtime() -> tokio::runtime::Runtime {
 #[test]
 fn the_streamed_world_is_drawn_and_w_walks_the_visitors_character_on_the_server() {
     let _one = ONE_BROWSER.lock().unwrap_or_else(|e| e.into_inner());
-    let dist = viewer_dist();
-    let data = scratch_dir("viewer-online-data");
-    let server = Server::start(&[
-        "--viewer-dir",
-        dist.to_str().expect("a UTF-8 path"),
-        "--data-dir",
-        data.to_str().expect("a UTF-8 path"),
-    ]);
+    let server = viewer_server("online");
     let driver = Driver::start();
     let profile = scratch_dir("viewer-online-profile");
     runtime().block_on(async {
@@ -284,6 +289,62 @@ fn the_streamed_world_is_drawn_and_w_walks_the_visitors_character_on_the_server(
         let s = state(&c).await;
         assert!(s["error"].is_null(), "the page shows an error: {s}");
         screenshot(&c, "online").await;
+        c.close().await.expect("close the browser");
+    });
+}
+
+/// How far a reconciliation may move the visitor's predicted character
+/// (the bar), metres.
+const MAX_CORRECTION: f64 = 0.02;
+
+#[test]
+fn the_visitors_character_is_predicted_through_100_ms_of_latency_each_way() {
+    let _one = ONE_BROWSER.lock().unwrap_or_else(|e| e.into_inner());
+    let server = viewer_server("predict");
+    // The page talks to the server only through the proxy: its files, its
+    // HTTP requests and its socket all arrive 100 ms late both ways.
+    let far = footfall_tests::delaying_proxy(&server.url, Duration::from_millis(100));
+    let driver = Driver::start();
+    let profile = scratch_dir("viewer-predict-profile");
+    runtime().block_on(async {
+        let c = browser(&driver, &profile).await;
+        c.goto(&format!("{far}/")).await.expect("load the page");
+        let s = wait_for(&c, "the prediction to start", 180, |s| {
+            drawing(s)
+                && s["prediction"]["corrections"].as_f64().unwrap_or(0.0) >= 1.0
+                && s["net"]["rttMs"].is_number()
+        })
+        .await;
+        let rtt = s["net"]["rttMs"].as_f64().unwrap();
+        assert!(rtt >= 190.0, "the proxy's latency is not in effect: round trip {rtt} ms");
+        let id = s["ownCharacter"].as_u64().unwrap();
+        let before = server_position(&server, id);
+        hold_w(&c).await;
+        // The moves reach the server 100 ms later; its echoes come back
+        // 100 ms after that.
+        tokio::time::sleep(Duration::from_millis(1500)).await;
+        let after = server_position(&server, id);
+        let moved = horizontal(before, after);
+        let s = state(&c).await;
+        let p = &s["prediction"];
+        println!("predict: round trip {rtt:.0} ms; W for 1 s moved character {id} {moved:.2} m on the server; prediction {p}");
+        assert!(s["error"].is_null(), "the page shows an error: {s}");
+        assert!(moved > MIN_WALK, "W for a second moved the character only {moved:.3} m");
+        // The character answered W on the next frame drawn, not a round
+        // trip later.
+        assert!(p["lastResponse"].is_u64(), "W never moved the predicted character: {p}");
+        assert!(
+            p["maxResponse"].as_u64().unwrap() <= 1,
+            "the prediction answered a key only after {} frames: {p}",
+            p["maxResponse"]
+        );
+        // And the server agreed: reconciliations barely moved it.
+        let shift = p["maxShift"].as_f64().unwrap();
+        let error = p["maxError"].as_f64().unwrap();
+        assert!(p["corrections"].as_f64().unwrap() >= 30.0, "{p}");
+        assert!(shift < MAX_CORRECTION, "a correction moved the character {shift} m: {p}");
+        assert!(error < MAX_CORRECTION, "the prediction was {error} m off the server: {p}");
+        screenshot(&c, "predict").await;
         c.close().await.expect("close the browser");
     });
 }
@@ -513,14 +574,7 @@ fn bad_data_from_the_socket_is_shown_and_the_page_reconnects_without_freezing() 
 #[ignore = "a measurement: run on a quiet machine (see the doc comment)"]
 fn two_hundred_streamed_characters_wasm_cost_a_frame() {
     let _one = ONE_BROWSER.lock().unwrap_or_else(|e| e.into_inner());
-    let dist = viewer_dist();
-    let data = scratch_dir("viewer-crowd-data");
-    let server = Server::start(&[
-        "--viewer-dir",
-        dist.to_str().expect("a UTF-8 path"),
-        "--data-dir",
-        data.to_str().expect("a UTF-8 path"),
-    ]);
+    let server = viewer_server("crowd");
     let have = server_characters(&server);
     let models = ["biped", "quadruped", "hexapod"];
     for i in have..199 {

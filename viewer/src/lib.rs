@@ -19,6 +19,7 @@ pub mod interp;
 pub mod markers;
 pub mod netstats;
 pub mod offline;
+pub mod own;
 pub mod scene;
 pub mod skinning;
 pub mod stream;

@@ -47,12 +47,7 @@ impl Offline {
             .find(|s| s.0 == "biped")
             .map(|s| s.1)
             .ok_or_else(|| Error::Invalid("the demo world has no biped".into()))?;
-        let player = world.spawn(
-            biped,
-            PLAYER_START,
-            Quat::IDENTITY,
-            Controller::Player(PlayerInput::default()),
-        )?;
+        let player = world.spawn(biped, PLAYER_START, Quat::IDENTITY, Controller::player())?;
         let player_speed = Scale::of(&world.models()[biped])?.walk_speed();
         Ok(Self {
             world,

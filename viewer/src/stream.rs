@@ -37,6 +37,33 @@ pub enum Control {
     Models(Vec<ModelInfo>),
     /// The server refused something we sent (shown, not fatal).
     Refused { code: String, message: String },
+    /// The server's mover of a character we drive by moves.
+    Moved(Echo),
+}
+
+/// A `moved` message: the server's mover of `character` after its move
+/// `seq`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Echo {
+    pub character: u32,
+    pub tick: u64,
+    pub seq: u64,
+    pub position: glam::Vec3,
+    pub orientation: glam::Quat,
+    /// Character space.
+    pub velocity: glam::Vec3,
+}
+
+impl Echo {
+    /// The mover it describes, for a model of leg length `leg`.
+    pub fn mover(&self, leg: f32) -> footfall::world::Mover {
+        footfall::world::Mover {
+            position: self.position,
+            orientation: self.orientation,
+            local_velocity: self.velocity,
+            leg,
+        }
+    }
 }
 
 /// One decoded frame's news.
@@ -143,6 +170,21 @@ impl StreamClient {
                 Ok(Control::Models(self.announce(models)))
             }
             ServerMessage::Error { code, message } => Ok(Control::Refused { code, message }),
+            ServerMessage::Moved {
+                character,
+                tick,
+                seq,
+                position,
+                orientation,
+                velocity,
+            } => Ok(Control::Moved(Echo {
+                character,
+                tick,
+                seq,
+                position: position.into(),
+                orientation: glam::Quat::from_array(orientation).normalize(),
+                velocity: velocity.into(),
+            })),
         }
     }
 

@@ -23,11 +23,14 @@ use axum::{
     },
     response::Response,
 };
-use footfall::wire::{self, ClientMessage, FrameWriter, Header, ServerMessage};
+use footfall::{
+    wire::{self, ClientMessage, FrameWriter, Header, ServerMessage},
+    world::{Mover, PlayerInput},
+};
 use glam::Vec3;
 use std::collections::VecDeque;
 use std::sync::Arc;
-use tokio::sync::broadcast::error::RecvError;
+use tokio::sync::{broadcast::error::RecvError, mpsc};
 
 /// Bad messages tolerated before the socket is closed (each good message
 /// forgives one).
@@ -98,7 +101,14 @@ struct Session {
     models_sent: usize,
     errors: u32,
     writer: FrameWriter,
+    /// Characters this socket drives by moves, with the echo last sent.
+    driving: Vec<(u32, Option<(u64, Mover)>)>,
+    /// Refusals of moves, from the tick thread.
+    refusals: (mpsc::Sender<String>, mpsc::Receiver<String>),
 }
+
+/// Characters one socket may drive by moves at once.
+pub const MAX_DRIVEN: usize = 8;
 
 impl Session {
     fn new(world: Arc<HostedWorld>, metrics: Metrics) -> Self {
@@ -112,6 +122,8 @@ impl Session {
             models_sent: 0,
             errors: 0,
             writer: FrameWriter::new(),
+            driving: Vec::new(),
+            refusals: mpsc::channel(4),
         }
     }
 
@@ -125,6 +137,7 @@ impl Session {
                 r = frames.recv() => match r {
                     Ok(snapshot) => {
                         if !self.announce(&mut socket).await
+                            || !self.echo(&mut socket, &snapshot).await
                             || !self.send_frame(&mut socket, &snapshot).await
                         {
                             return;
@@ -135,6 +148,11 @@ impl Session {
                     }
                     Err(RecvError::Closed) => return,
                 },
+                Some(why) = self.refusals.1.recv() => {
+                    if !self.refuse(&mut socket, "moves_refused", why).await {
+                        return;
+                    }
+                }
                 m = socket.recv() => {
                     let Some(Ok(msg)) = m else { return };
                     let outcome = match msg {
@@ -149,19 +167,7 @@ impl Session {
                     match outcome {
                         Outcome::Fine => self.errors = self.errors.saturating_sub(1),
                         Outcome::Bad(code, message) => {
-                            self.metrics.client_errors.inc();
-                            self.errors += 1;
-                            let reply = ServerMessage::Error { code: code.into(), message };
-                            if !send_json(&mut socket, &reply).await {
-                                return;
-                            }
-                            if self.errors >= MAX_ERRORS {
-                                let _ = socket
-                                    .send(Message::Close(Some(CloseFrame {
-                                        code: CLOSE_POLICY,
-                                        reason: "too many bad messages".into(),
-                                    })))
-                                    .await;
+                            if !self.refuse(&mut socket, code, message).await {
                                 return;
                             }
                         }
@@ -169,6 +175,84 @@ impl Session {
                 }
             }
         }
+    }
+
+    /// Tells the client what was refused and why; false once the socket
+    /// is closed (gone, or [`MAX_ERRORS`] refusals).
+    async fn refuse(&mut self, socket: &mut WebSocket, code: &str, message: String) -> bool {
+        self.metrics.client_errors.inc();
+        self.errors += 1;
+        let reply = ServerMessage::Error {
+            code: code.into(),
+            message,
+        };
+        if !send_json(socket, &reply).await {
+            return false;
+        }
+        if self.errors >= MAX_ERRORS {
+            let _ = socket
+                .send(Message::Close(Some(CloseFrame {
+                    code: CLOSE_POLICY,
+                    reason: "too many bad messages".into(),
+                })))
+                .await;
+            return false;
+        }
+        true
+    }
+
+    /// The server's mover of each character this socket drives, when it
+    /// changed: sent before the frame of the same tick.
+    async fn echo(&mut self, socket: &mut WebSocket, snap: &Snapshot) -> bool {
+        for k in 0..self.driving.len() {
+            let (id, last) = self.driving[k];
+            let Some(echo) = snap.entry(id).and_then(|e| e.echo) else {
+                continue;
+            };
+            if last == Some(echo) {
+                continue;
+            }
+            self.driving[k].1 = Some(echo);
+            let (seq, m) = echo;
+            let msg = ServerMessage::Moved {
+                character: id,
+                tick: snap.tick,
+                seq,
+                position: m.position.to_array(),
+                orientation: m.orientation.to_array(),
+                velocity: m.local_velocity.to_array(),
+            };
+            if !send_json(socket, &msg).await {
+                return false;
+            }
+        }
+        true
+    }
+
+    /// Whether `token` is the control token of player `character`.
+    fn authorise(&self, character: u32, token: &str) -> Result<(), Outcome> {
+        let owner = self
+            .world
+            .owners
+            .lock()
+            .ok()
+            .and_then(|o| o.get(&character).cloned());
+        let Some(owner) = owner.filter(|o| sim::same_token(token, &o.token)) else {
+            return Err(Outcome::Bad(
+                "unauthorized",
+                format!("that is not the control token of character {character}"),
+            ));
+        };
+        if owner.controller != "player" {
+            return Err(Outcome::Bad(
+                "not_a_player",
+                format!(
+                    "character {character} has a '{}' controller",
+                    owner.controller
+                ),
+            ));
+        }
+        Ok(())
     }
 
     /// Sends the welcome (first call) or the model slots added since.
@@ -297,34 +381,49 @@ impl Session {
                 velocity,
                 turn,
             } => {
-                let owner = self
-                    .world
-                    .owners
-                    .lock()
-                    .ok()
-                    .and_then(|o| o.get(&character).cloned());
-                let Some(owner) = owner.filter(|o| sim::same_token(&token, &o.token)) else {
-                    return Outcome::Bad(
-                        "unauthorized",
-                        format!("that is not the control token of character {character}"),
-                    );
-                };
-                if owner.controller != "player" {
-                    return Outcome::Bad(
-                        "not_a_player",
-                        format!(
-                            "character {character} has a '{}' controller",
-                            owner.controller
-                        ),
-                    );
+                if let Err(bad) = self.authorise(character, &token) {
+                    return bad;
                 }
-                let input = footfall::world::PlayerInput {
+                let input = PlayerInput {
                     velocity: Vec3::from(velocity),
                     turn,
                 };
                 self.world.send(Command::Input {
                     id: character,
                     input,
+                });
+                Outcome::Fine
+            }
+            ClientMessage::Moves {
+                character,
+                token,
+                seq,
+                moves,
+            } => {
+                if let Err(bad) = self.authorise(character, &token) {
+                    return bad;
+                }
+                if !self.driving.iter().any(|d| d.0 == character) {
+                    if self.driving.len() >= MAX_DRIVEN {
+                        return Outcome::Bad(
+                            "too_many_driven",
+                            format!("one socket drives at most {MAX_DRIVEN} characters by moves"),
+                        );
+                    }
+                    self.driving.push((character, None));
+                }
+                let moves = moves
+                    .iter()
+                    .map(|m| PlayerInput {
+                        velocity: Vec3::new(m[0], m[1], m[2]),
+                        turn: m[3],
+                    })
+                    .collect();
+                self.world.send(Command::Moves {
+                    id: character,
+                    first: seq,
+                    moves,
+                    refused: self.refusals.0.clone(),
                 });
                 Outcome::Fine
             }

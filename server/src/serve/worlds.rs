@@ -10,7 +10,7 @@ use axum::{
     Json,
 };
 use footfall::world::{
-    controller::facing, Controller, Path as Route, PlayerInput, Steering, TerrainSpec, Wander,
+    controller::facing, Controller, Path as Route, Steering, TerrainSpec, Wander,
 };
 use glam::{Quat, Vec3};
 use serde::{Deserialize, Serialize};
@@ -220,7 +220,7 @@ pub async fn spawn(
     };
     let count = world.latest().map_or(0, |s| s.entries.len()) as u64;
     let controller = match req.controller {
-        ControllerKind::Player => Controller::Player(PlayerInput::default()),
+        ControllerKind::Player => Controller::player(),
         ControllerKind::Wander => Controller::Wander(Wander::new(
             position,
             req.radius.unwrap_or(4.0 * leg),

@@ -58,6 +58,14 @@ pub enum Command {
         id: u32,
         input: PlayerInput,
     },
+    /// Numbered moves from a predicting client; a refusal (a gap, a full
+    /// queue) is sent back on `refused` for the client's socket.
+    Moves {
+        id: u32,
+        first: u64,
+        moves: Vec<PlayerInput>,
+        refused: tokio::sync::mpsc::Sender<String>,
+    },
 }
 
 /// Who may drive or delete a character.

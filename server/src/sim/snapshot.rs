@@ -8,7 +8,7 @@
 use super::ModelSlot;
 use footfall::{
     wire::{self, CharacterFrame, Quantized},
-    world::World,
+    world::{Agent, Controller, Mover, World},
 };
 use glam::Vec3;
 use rayon::prelude::*;
@@ -23,7 +23,17 @@ pub struct Entry {
     pub position: Vec3,
     /// Its controller's kind (`player`, `wander`, `path`).
     pub controller: &'static str,
+    /// For a player driven by moves: the last move applied and the mover
+    /// after it (echoed to the socket that drives it).
+    pub echo: Option<(u64, Mover)>,
     pub q: Quantized,
+}
+
+fn echo(a: &Agent) -> Option<(u64, Mover)> {
+    match &a.controller {
+        Controller::Player(p) if p.moves.in_use() => Some((p.moves.applied(), a.mover)),
+        _ => None,
+    }
 }
 
 /// One character's entry bytes, and whether they are a delta.
@@ -102,6 +112,8 @@ impl Snapshot {
                 e.id = a.id;
                 e.slot = a.model as u32;
                 e.position = a.character.root_position;
+                e.controller = a.controller.kind();
+                e.echo = echo(a);
             });
         let fresh: Vec<Entry> = agents[reused..]
             .par_iter()
@@ -116,6 +128,7 @@ impl Snapshot {
                     slot: a.model as u32,
                     position: a.character.root_position,
                     controller: a.controller.kind(),
+                    echo: echo(a),
                     q,
                 })
             })

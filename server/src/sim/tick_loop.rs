@@ -104,6 +104,18 @@ fn apply(hosted: &HostedWorld, world: &mut World, commands: &mpsc::Receiver<Comm
                 // meanwhile simply ignores it.
                 let _ = world.set_input(id, input);
             }
+            Command::Moves {
+                id,
+                first,
+                moves,
+                refused,
+            } => {
+                if let Err(e) = world.queue_moves(id, first, &moves) {
+                    // The socket may be gone or its queue full: the
+                    // refusal is advice, never worth blocking a tick for.
+                    let _ = refused.try_send(e.to_string());
+                }
+            }
         }
     }
 }

@@ -36,6 +36,19 @@ pub enum ClientMessage {
     /// The newest frame the client decoded: the server codes the next
     /// frames as deltas against it.
     Ack { tick: u64 },
+    /// Numbered moves of a client predicting `character` (one per world
+    /// tick, `world::moves`): `seq` is the first one's number (from 1),
+    /// each move `[vx, vy, vz, turn]` (world velocity, turn rate about
+    /// up), at most `world::moves::MAX_PER_MESSAGE`. Moves already
+    /// received are skipped, so resending after a reconnect is safe. An
+    /// empty list claims the character: the socket is sent `moved` for it
+    /// from then on.
+    Moves {
+        character: u32,
+        token: String,
+        seq: u64,
+        moves: Vec<[f32; 4]>,
+    },
 }
 
 /// One model of the world as the welcome lists it.
@@ -70,6 +83,20 @@ pub enum ServerMessage {
     /// Models added to the world since the welcome (sent before the first
     /// frame that uses them): the whole list, welcome's included.
     Models { models: Vec<ModelInfo> },
+    /// The server's mover of a character this socket drives by moves,
+    /// after its move `seq` (0: none yet), as of `tick`: the client
+    /// reconciles its prediction with it (`world::Prediction`). Sent
+    /// before the frame of that tick, whenever it changed. Exact floats
+    /// (JSON round-trips f32).
+    Moved {
+        character: u32,
+        tick: u64,
+        seq: u64,
+        position: [f32; 3],
+        orientation: [f32; 4],
+        /// Character space.
+        velocity: [f32; 3],
+    },
     /// Something the client sent was refused; `code` is stable and
     /// machine-readable (e.g. `bad_message`, `forbidden`), `message` is
     /// for people.
@@ -133,6 +160,19 @@ impl ClientMessage {
                 finite(&[*turn], "turn", what)?;
             }
             Self::Ack { .. } => {}
+            Self::Moves { moves, .. } => {
+                if moves.len() > crate::world::moves::MAX_PER_MESSAGE {
+                    return Err(Error::Wire {
+                        at: 0,
+                        reason: format!(
+                            "{what}: {} moves, at most {} in one message",
+                            moves.len(),
+                            crate::world::moves::MAX_PER_MESSAGE
+                        ),
+                    });
+                }
+                finite(moves.as_flattened(), "moves", what)?;
+            }
         }
         Ok(m)
     }
@@ -154,6 +194,24 @@ impl ServerMessage {
                 return Err(Error::Wire {
                     at: 0,
                     reason: format!("{what}: tick_hz must be positive, got {tick_hz}"),
+                });
+            }
+        }
+        if let Self::Moved {
+            position,
+            orientation,
+            velocity,
+            ..
+        } = &m
+        {
+            finite(position, "position", what)?;
+            finite(orientation, "orientation", what)?;
+            finite(velocity, "velocity", what)?;
+            let q = glam::Quat::from_array(*orientation);
+            if (q.length() - 1.0).abs() > 1e-3 {
+                return Err(Error::Wire {
+                    at: 0,
+                    reason: format!("{what}: orientation must be a unit quaternion, got {q}"),
                 });
             }
         }
@@ -192,6 +250,15 @@ mod tests {
                 r#"{"type":"ack","tick":18446744073709551615}"#,
                 ClientMessage::Ack { tick: u64::MAX },
             ),
+            (
+                r#"{"type":"moves","character":7,"token":"abc","seq":12,"moves":[[0.0,0.0,1.4,0.0],[0.0,0.0,1.4,-1.8]]}"#,
+                ClientMessage::Moves {
+                    character: 7,
+                    token: "abc".into(),
+                    seq: 12,
+                    moves: vec![[0.0, 0.0, 1.4, 0.0], [0.0, 0.0, 1.4, -1.8]],
+                },
+            ),
         ];
         for (text, m) in cases {
             assert_eq!(ClientMessage::parse(text).unwrap(), m);
@@ -224,6 +291,14 @@ mod tests {
                 "expected value",
             ),
             (r#"{"type":"ack","tick":3"#, "EOF"),
+            (
+                r#"{"type":"moves","character":1,"token":"t","seq":1,"moves":[[0,0,1e39,0]]}"#,
+                "finite",
+            ),
+            (
+                r#"{"type":"moves","character":1,"token":"t","seq":1,"moves":[[0,0,1]]}"#,
+                "invalid length",
+            ),
             ("", "EOF"),
         ];
         for (text, want) in bad {
@@ -274,6 +349,19 @@ mod tests {
             r#"{"type":"error","code":"bad_message","message":"no"}"#
         );
         assert_eq!(ServerMessage::parse(&error.to_json()).unwrap(), error);
+        let moved = ServerMessage::Moved {
+            character: 3,
+            tick: 40,
+            seq: 17,
+            position: [0.1, 0.2, 1.0 / 3.0],
+            orientation: [0.0, 0.38268343, 0.0, 0.9238795],
+            velocity: [0.0, 0.0, 1.3],
+        };
+        // f32 survives JSON exactly: the client predicts from the server's
+        // very floats.
+        assert_eq!(ServerMessage::parse(&moved.to_json()).unwrap(), moved);
+        let skewed = moved.to_json().replace("0.9238795", "2.0");
+        assert!(ServerMessage::parse(&skewed).is_err());
         let zero_hz = text.replace("\"tick_hz\":60.0", "\"tick_hz\":0.0");
         assert!(ServerMessage::parse(&zero_hz).is_err());
         let extra = text.replace("\"name\"", "\"colour\":1,\"name\"");

@@ -8,6 +8,7 @@
 //! running the same world see the same walk.
 
 use super::mover::Mover;
+use super::moves::MoveQueue;
 use glam::{Quat, Vec3};
 use serde::{Deserialize, Serialize};
 
@@ -20,7 +21,7 @@ pub const MAX_TURN: f32 = std::f32::consts::PI;
 #[derive(Clone, Debug, PartialEq)]
 pub enum Controller {
     /// Inputs from the client holding the character's control token.
-    Player(PlayerInput),
+    Player(Player),
     /// Walks to random points within `radius` of `centre`, pausing now and
     /// then.
     Wander(Wander),
@@ -28,7 +29,27 @@ pub enum Controller {
     Path(Path),
 }
 
-/// A player's latest input.
+/// A player: driven by a held input (set now and then, applied every
+/// tick: simple clients and bots) until a client sends numbered moves
+/// (one per tick, for a client that predicts its character; see
+/// [`super::moves`]), which drive it from then on.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Player {
+    pub held: PlayerInput,
+    pub moves: MoveQueue,
+    /// The turn rate of the last move applied (the solver's input on a
+    /// tick without a move).
+    pub(crate) last_turn: f32,
+}
+
+impl Controller {
+    /// A player standing still, waiting for input.
+    pub fn player() -> Self {
+        Controller::Player(Player::default())
+    }
+}
+
+/// A player's input: what it wants now.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct PlayerInput {
     /// Desired velocity, world space (m/s, or model units/s).
@@ -196,7 +217,7 @@ impl Controller {
     /// This tick's desired character-space velocity and turn rate.
     pub fn desire(&mut self, mover: &Mover, dt: f32) -> (Vec3, f32) {
         match self {
-            Controller::Player(input) => (mover.orientation.inverse() * input.velocity, input.turn),
+            Controller::Player(p) => (mover.orientation.inverse() * p.held.velocity, p.held.turn),
             Controller::Wander(w) => w.desire(mover, dt),
             Controller::Path(p) => p.desire(mover),
         }

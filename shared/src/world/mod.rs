@@ -15,10 +15,14 @@
 pub mod controller;
 pub mod demo;
 pub mod mover;
+pub mod moves;
+pub mod predict;
 pub mod terrain;
 
-pub use controller::{Controller, Path, PlayerInput, Steering, Wander};
+pub use controller::{Controller, Path, Player, PlayerInput, Steering, Wander};
 pub use mover::{Mover, UpField};
+pub use moves::MoveQueue;
+pub use predict::Prediction;
 pub use terrain::TerrainSpec;
 
 use crate::solver::{tick, Character, Input, Locomotion};
@@ -188,9 +192,29 @@ impl World {
             .ok_or_else(|| Error::invalid(format!("no character {id}")))?;
         match &mut agent.controller {
             Controller::Player(p) => {
-                *p = input.clamped(legs[agent.model]);
+                p.held = input.clamped(legs[agent.model]);
                 Ok(())
             }
+            other => Err(Error::invalid(format!(
+                "character {id} is driven by its '{}' controller, not by a player",
+                other.kind()
+            ))),
+        }
+    }
+
+    /// Queues numbered moves for a player character ([`moves`]); returns
+    /// how many were new.
+    pub fn queue_moves(
+        &mut self,
+        id: u32,
+        first: u64,
+        moves: &[PlayerInput],
+    ) -> Result<usize, Error> {
+        let agent = self
+            .agent_mut(id)
+            .ok_or_else(|| Error::invalid(format!("no character {id}")))?;
+        match &mut agent.controller {
+            Controller::Player(p) => p.moves.push(first, moves),
             other => Err(Error::invalid(format!(
                 "character {id} is driven by its '{}' controller, not by a player",
                 other.kind()
@@ -230,9 +254,45 @@ pub fn step_agent(
     agent: &mut Agent,
     dt: f32,
 ) {
-    let (want, turn) = agent.controller.desire(&agent.mover, dt);
-    agent.input = agent.mover.step(ground, up, want, turn, dt);
+    agent.input = match &mut agent.controller {
+        Controller::Player(p) if p.moves.in_use() => {
+            player_moves(p, &mut agent.mover, ground, up, dt)
+        }
+        c => {
+            let (want, turn) = c.desire(&agent.mover, dt);
+            agent.mover.step(ground, up, want, turn, dt)
+        }
+    };
     if let Some(loco) = models.get(agent.model) {
         tick(loco, &mut agent.character, &agent.input, ground);
+    }
+}
+
+/// A predicting player's tick: the moves due now (none, one, or a few
+/// to catch up), or the server's own "stand still" once the client has
+/// gone quiet. The solver's input is the mover after the last of them.
+fn player_moves(
+    p: &mut Player,
+    mover: &mut Mover,
+    ground: &dyn Ground,
+    up: UpField,
+    dt: f32,
+) -> Input {
+    match p.moves.due() {
+        moves::Due::Client(n) => {
+            let mut input = None;
+            for _ in 0..n {
+                if let Some(m) = p.moves.pop() {
+                    let i = moves::apply(mover, ground, up, m, dt);
+                    p.last_turn = i.angular_speed;
+                    input = Some(i);
+                }
+            }
+            input.unwrap_or_else(|| mover.input(p.last_turn, dt))
+        }
+        moves::Due::Starved => {
+            p.last_turn = 0.0;
+            moves::apply(mover, ground, up, PlayerInput::default(), dt)
+        }
     }
 }

@@ -16,14 +16,15 @@ use crate::{
     markers,
     netstats::NetStats,
     offline::{Offline, PLAYER_START},
+    own::Own,
     scene::{slots_needed, DrawList, Poser},
     stream::{Control, StreamClient},
 };
 use footfall::{
-    eval::Scale,
     solver::Locomotion,
-    wire::{CharacterFrame, ClientMessage, ModelInfo},
-    world::{PlayerInput, TerrainSpec},
+    terrain::Ground,
+    wire::{CharacterFrame, ModelInfo},
+    world::{TerrainSpec, UpField},
 };
 use glam::Vec3;
 use std::{collections::HashMap, rc::Rc, sync::Arc};
@@ -34,9 +35,8 @@ const RECONNECT_MS: f64 = 1000.0;
 /// How often the round trip is measured, ms.
 const PROBE_MS: f64 = 2000.0;
 
-/// While a steering key is held the input is re-sent this often (ms), as
-/// the heading it is relative to turns.
-const RESEND_MS: f64 = 100.0;
+/// The model the visitor walks.
+const OWN_MODEL: &str = "biped";
 
 /// Pointer input gathered between frames.
 #[derive(Default)]
@@ -61,14 +61,17 @@ struct Online {
     client: StreamClient,
     tracks: Tracks,
     clock: Clock,
-    /// The visitor's character: id and control token.
-    own: Option<(u32, String)>,
+    /// The visitor's character, predicted here.
+    own: Option<Own>,
+    /// Its model's key in the stream (from its track).
+    own_key: Option<u32>,
     spawn_requested: bool,
     reconnect_at: Option<f64>,
     /// Analysed models by name, kept across reconnects.
     cache: HashMap<String, Arc<Locomotion>>,
-    last_sent: Option<(PlayerInput, f64)>,
     terrain: Option<TerrainSpec>,
+    /// The terrain's ground, for the prediction's raycasts.
+    ground: Option<(Box<dyn Ground>, UpField)>,
     net: NetStats,
     /// When the next round-trip probe goes out, ms.
     probe_at: f64,
@@ -138,11 +141,12 @@ impl App {
                 tracks: Tracks::default(),
                 clock: Clock::default(),
                 own: None,
+                own_key: None,
                 spawn_requested: false,
                 reconnect_at: Some(0.0),
                 cache: HashMap::new(),
-                last_sent: None,
                 terrain: None,
+                ground: None,
                 net: NetStats::default(),
                 probe_at: 0.0,
             }))
@@ -198,6 +202,7 @@ impl App {
                     &mut self.posers,
                     &mut self.status,
                 );
+                let own_id = on.own.as_ref().filter(|o| o.predicting()).map(|o| o.id);
                 // Sampled into the buffers of the last frame's states, so a
                 // steady crowd allocates nothing here.
                 let mut n = 0;
@@ -205,6 +210,9 @@ impl App {
                     self.states
                         .resize_with(on.tracks.tracks.len(), Default::default);
                     for (&id, track) in &on.tracks.tracks {
+                        if Some(id) == own_id {
+                            continue;
+                        }
                         let s = &mut self.states[n];
                         if track.sample(t, &mut s.2) {
                             (s.0, s.1) = (id, track.model);
@@ -213,6 +221,14 @@ impl App {
                     }
                 }
                 self.states.truncate(n);
+                // The visitor's own character: the prediction, not the
+                // delayed stream.
+                if let (Some(own), Some(key)) = (&on.own, on.own_key) {
+                    let mut s = (own.id, key, CharacterFrame::default());
+                    if own.state_into(&mut s.2) {
+                        self.states.push(s);
+                    }
+                }
             }
         }
         self.status.characters = self.states.len();
@@ -362,9 +378,15 @@ fn online_frame(
                             }
                             Err(e) => status.error = Some(format!("the terrain: {e}")),
                         }
+                        on.ground = w.terrain.build().ok();
                         on.terrain = Some(w.terrain.clone());
                     }
                     load_models(on, gpu, models, status, now, list);
+                    // A new socket: claim our character again, so its
+                    // mover is echoed here.
+                    if let (Some(own), Some(s)) = (&on.own, &on.socket) {
+                        s.send(&own.claim().to_json());
+                    }
                     if !on.spawn_requested {
                         on.spawn_requested = true;
                         request_spawn(&on.inbox, on.generation, w.world);
@@ -373,6 +395,12 @@ fn online_frame(
                 Ok(Control::Models(list)) => load_models(on, gpu, models, status, now, list),
                 Ok(Control::Refused { code, message }) => {
                     status.error = Some(format!("the server refused a message: {code}: {message}"))
+                }
+                Ok(Control::Moved(e)) => {
+                    let hz = on.client.welcome().map_or(60.0, |w| w.tick_hz);
+                    if let (Some(own), Some((g, up))) = (&mut on.own, &on.ground) {
+                        own.echo(&e, g.as_ref(), *up, 1.0 / hz);
+                    }
                 }
                 Err(e) => fail(on, status, now, format!("a bad control message: {e}")),
             },
@@ -408,8 +436,22 @@ fn online_frame(
             }
             NetEvent::Closed(reason) if current => fail(on, status, now, reason),
             NetEvent::Spawned(Ok((id, token))) => {
-                on.own = Some((id, token));
-                status.own_character = Some(id);
+                let loco = on.cache.get(OWN_MODEL).cloned().map(Ok).unwrap_or_else(|| {
+                    Asset::builtin(OWN_MODEL)
+                        .map(|a| a.loco)
+                        .map_err(|e| e.to_string())
+                });
+                match loco {
+                    Ok(loco) => {
+                        let own = Own::new(id, token, loco);
+                        if let Some(s) = &on.socket {
+                            s.send(&own.claim().to_json());
+                        }
+                        on.own = Some(own);
+                        status.own_character = Some(id);
+                    }
+                    Err(e) => status.error = Some(format!("your character's model: {e}")),
+                }
             }
             NetEvent::Spawned(Err(e)) => {
                 status.error = Some(format!("spawning your character: {e}"))
@@ -447,39 +489,31 @@ fn online_frame(
         rtt_ms: on.net.rtt_ms,
         delay_ms: on.net.delay_ms.unwrap_or(DELAY_TICKS / 60.0 * 1000.0),
     });
-    // The visitor's character: its place, and the keys as its input.
-    let Some((id, token)) = on.own.clone() else {
+    // The visitor's character: the keys become moves, predicted here and
+    // sent to the server.
+    let Some(own) = &mut on.own else { return };
+    if on.own_key.is_none() {
+        on.own_key = on.tracks.tracks.get(&own.id).map(|t| t.model);
+    }
+    let Some((ground, up)) = &on.ground else {
         return;
     };
-    let Some(track) = on.tracks.tracks.get(&id) else {
-        return;
-    };
-    let Some(state) = track.newest() else { return };
-    status.own_position = Some(state.root_position);
-    let speed = on
-        .client
-        .asset(track.model)
-        .and_then(|a| Scale::of(&a.loco).ok())
-        .map_or(1.0, |s| s.walk_speed());
-    let input = keys.input(state.root_orientation, speed);
-    let due = match on.last_sent {
-        None => true,
-        Some((last, at)) => {
-            last != input || (input != PlayerInput::default() && now - at >= RESEND_MS)
-        }
-    };
-    if due {
-        if let Some(s) = &on.socket {
-            let msg = ClientMessage::Input {
-                character: id,
-                token,
-                velocity: input.velocity.to_array(),
-                turn: input.turn,
-            };
-            s.send(&msg.to_json());
-            on.last_sent = Some((input, now));
+    let hz = on.client.welcome().map_or(60.0, |w| w.tick_hz);
+    let out = own.frame(
+        status.frames_drawn,
+        dt,
+        keys,
+        ground.as_ref(),
+        *up,
+        1.0 / hz,
+    );
+    if let Some(s) = &on.socket {
+        for m in &out {
+            s.send(&m.to_json());
         }
     }
+    status.own_position = own.position();
+    status.prediction = own.predicting().then_some(own.stats);
 }
 
 /// Shows `why`, drops the connection and reconnects shortly.

@@ -36,6 +36,8 @@ pub struct Status {
     pub error: Option<String>,
     /// The network panel (online only).
     pub net: Option<Net>,
+    /// The visitor's predicted character (online, once predicting).
+    pub prediction: Option<crate::own::OwnStats>,
     pub show_net: bool,
 }
 
@@ -117,6 +119,19 @@ impl Status {
             set(&net, "delayMs", n.delay_ms.into());
             set(&o, "net", net.into());
         }
+        if let Some(p) = self.prediction {
+            let js = js_sys::Object::new();
+            set(&js, "corrections", (p.corrections as f64).into());
+            set(&js, "lastShift", p.last_shift.into());
+            set(&js, "maxShift", p.max_shift.into());
+            set(&js, "lastError", p.last_error.into());
+            set(&js, "maxError", p.max_error.into());
+            set(&js, "pending", (p.pending as u32).into());
+            set(&js, "lastResponse", opt_u32(p.last_response));
+            set(&js, "maxResponse", p.max_response.into());
+            set(&js, "movesSent", (p.moves_sent as f64).into());
+            set(&o, "prediction", js.into());
+        }
         set(&window, "footfall", o.into());
         if self.frames_drawn % 15 == 1 {
             self.show(&window);
@@ -130,11 +145,17 @@ impl Status {
         };
         let text = match (self.show_net, self.net) {
             (true, Some(n)) => format!(
-                "round trip {} · {:.0} frames/s · {:.1} kB/s · drawn {:.0} ms behind · frame work {:.2} ms",
+                "round trip {} · {:.0} frames/s · {:.1} kB/s · others drawn {:.0} ms behind · prediction: {} · frame work {:.2} ms",
                 n.rtt_ms.map_or("–".into(), |r| format!("{r:.0} ms")),
                 n.frames_per_second,
                 n.bytes_per_second / 1000.0,
                 n.delay_ms,
+                self.prediction.map_or("–".into(), |p| format!(
+                    "{} moves ahead, last correction {:.1} mm (largest {:.1} mm)",
+                    p.pending,
+                    p.last_shift * 1000.0,
+                    p.max_shift * 1000.0
+                )),
                 self.work_ms
             ),
             (true, None) => format!("offline · frame work {:.2} ms", self.work_ms),
