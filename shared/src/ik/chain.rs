@@ -15,7 +15,10 @@
 //! This runs for every multi-segment leg every tick, so the search is
 //! made cheap: each joint's bend (axis and angle) is taken apart once per
 //! solve, and one evaluation of the reach then costs one `sin_cos`, one
-//! quaternion product and one vector rotation per joint.
+//! quaternion product and one vector rotation per joint. On the coarse
+//! grid (most of the evaluations) not even the `sin_cos`: the grid's
+//! scales are evenly spaced, so each joint's turn at the next grid scale
+//! is its turn at this one times a fixed step rotation (see [`Grid`]).
 
 use glam::{Quat, Vec3, Vec4};
 
@@ -119,7 +122,8 @@ struct Scale {
 /// bisection happened on.
 fn search(joints: &[Vec3], wanted: f32, length: f32, bends: &mut [Quat]) -> Scale {
     let dist = |s: f32, bends: &mut [Quat]| (reach(joints, s, bends, false) - joints[0]).length();
-    let far = dist(0.0, bends);
+    let mut grid = Grid::new(bends);
+    let far = (grid.reach(joints, bends) - joints[0]).length();
     if wanted >= far {
         return Scale {
             scale: 0.0,
@@ -130,7 +134,8 @@ fn search(joints: &[Vec3], wanted: f32, length: f32, bends: &mut [Quat]) -> Scal
     let (mut near, mut fold) = (far, 0.0f32);
     for k in 1..=SCAN {
         let hi = MAX_BEND_SCALE * k as f32 / SCAN as f32;
-        let d_hi = dist(hi, bends);
+        grid.advance();
+        let d_hi = (grid.reach(joints, bends) - joints[0]).length();
         if d_hi <= wanted {
             return Scale {
                 scale: refine(
@@ -151,6 +156,76 @@ fn search(joints: &[Vec3], wanted: f32, length: f32, bends: &mut [Quat]) -> Scal
     Scale {
         scale: fold,
         clamped: true,
+    }
+}
+
+/// Joints (after the first) whose turns [`Grid`] steps by products; any
+/// beyond (no leg has that many) are turned by `sin_cos` at each scale.
+const GRID_JOINTS: usize = 8;
+
+/// The joints' turns at the current scale of the coarse grid, walked from
+/// scale 0 up in steps of `MAX_BEND_SCALE / SCAN`.
+///
+/// A joint's turn at scale `s` is the rotation about its bend axis by
+/// `(s − 1)` times its bend angle; one grid step adds the same angle
+/// every time, so the next turn is this one times a fixed step rotation
+/// about the same axis: one quaternion product instead of a `sin_cos`.
+/// Over the whole grid (32 steps) the products drift from the directly
+/// computed turns by a few float ulps, which only ever moves which
+/// grid cell a target on a cell boundary is refined in; the refinement
+/// itself evaluates the reach directly.
+struct Grid {
+    /// Scale of the current grid point, as a step count.
+    k: usize,
+    /// How many of `turn` and `step` are in use (the joints with a bend).
+    n: usize,
+    turn: [Quat; GRID_JOINTS],
+    step: [Quat; GRID_JOINTS],
+}
+
+impl Grid {
+    /// At scale 0 (straight), for the bends packed in `bends[1..]`.
+    fn new(bends: &[Quat]) -> Self {
+        let mut g = Grid {
+            k: 0,
+            n: bends.len().min(GRID_JOINTS),
+            turn: [Quat::IDENTITY; GRID_JOINTS],
+            step: [Quat::IDENTITY; GRID_JOINTS],
+        };
+        let h = MAX_BEND_SCALE / SCAN as f32;
+        for (i, &b) in bends.iter().enumerate().skip(1).take(GRID_JOINTS - 1) {
+            let (axis, angle) = unpack_bend(b);
+            g.turn[i] = Quat::from_axis_angle(axis, -angle);
+            g.step[i] = Quat::from_axis_angle(axis, angle * h);
+        }
+        g
+    }
+
+    /// On to the next grid scale.
+    fn advance(&mut self) {
+        self.k += 1;
+        for (t, s) in self.turn[1..self.n].iter_mut().zip(&self.step[1..]) {
+            *t *= *s;
+        }
+    }
+
+    /// Where the tip ends up at the current grid scale (as [`reach`]).
+    #[inline]
+    fn reach(&self, joints: &[Vec3], bends: &[Quat]) -> Vec3 {
+        let s = MAX_BEND_SCALE * self.k as f32 / SCAN as f32;
+        let mut acc = Quat::IDENTITY;
+        let mut end = joints[1];
+        for (i, &b) in bends.iter().enumerate().skip(1) {
+            acc *= match self.turn.get(i) {
+                Some(&t) => t,
+                None => {
+                    let (axis, angle) = unpack_bend(b);
+                    Quat::from_axis_angle(axis, angle * (s - 1.0))
+                }
+            };
+            end += acc * (joints[i + 1] - joints[i]);
+        }
+        end
     }
 }
 
