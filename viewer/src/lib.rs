@@ -7,13 +7,19 @@
 //! ([`assets`]), what to draw per frame ([`scene`]), the terrain's
 //! triangles ([`ground`]), the footprint debug view ([`markers`]), the
 //! network panel's figures ([`netstats`]), the orbit camera ([`camera`]),
-//! keyboard steering ([`controls`]), the in-browser world ([`offline`]),
+//! keyboard and gamepad steering ([`controls`]), the in-browser world
+//! ([`offline`]), the other debug views ([`views`]: flight paths
+//! [`flight`], the blend graph [`blendgraph`], the cycle graph [`cycles`]),
+//! dropped models and their analysis plots ([`upload`]),
 //! and the GPU-side data ([`vertex`], [`skinning`]). The wasm entry point
 //! and WebGL live in `web` (wasm32 only).
 
 pub mod assets;
+pub mod blendgraph;
 pub mod camera;
 pub mod controls;
+pub mod cycles;
+pub mod flight;
 pub mod ground;
 pub mod interp;
 pub mod markers;
@@ -23,7 +29,9 @@ pub mod own;
 pub mod scene;
 pub mod skinning;
 pub mod stream;
+pub mod upload;
 pub mod vertex;
+pub mod views;
 
 #[cfg(target_arch = "wasm32")]
 mod web;
