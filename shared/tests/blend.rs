@@ -28,7 +28,7 @@ fn find(set: &MotionSet, analyses: &[ClipAnalysis], name: &str, reversed: bool) 
 
 fn weights(set: &MotionSet, v: Vec3) -> Vec<f32> {
     let mut w = vec![f32::NAN; set.len()];
-    set.weights(v, &mut w).unwrap();
+    set.weights(v, &[1.0], &mut w).unwrap();
     let sum: f32 = w.iter().sum();
     assert!((sum - 1.0).abs() < 1e-5, "{v}: {w:?}");
     w
@@ -180,9 +180,9 @@ fn smoothed_weights_move_from_idle_to_walk() {
     let idle = set.grounded().unwrap();
     let walk = find(&set, &a, "walk", false);
     let mut target = vec![0.0; set.len()];
-    set.weights(Vec3::ZERO, &mut target).unwrap();
+    set.weights(Vec3::ZERO, &[1.0], &mut target).unwrap();
     let mut s = WeightSmoother::new(&target, DEFAULT_BLEND_SMOOTHING_S).unwrap();
-    set.weights(set.motions()[walk].velocity, &mut target)
+    set.weights(set.motions()[walk].velocity, &[1.0], &mut target)
         .unwrap();
     for _ in 0..12 {
         assert!(s.update(&target, 1.0 / 60.0));
@@ -208,4 +208,106 @@ fn a_set_needs_a_cycle() {
     assert!(!idle_only.is_empty());
     assert!(MotionSet::new(&idle_only, true).is_err());
     assert!(MotionSet::new(&[], false).is_err());
+}
+
+fn group(name: &str, clips: &[&str]) -> footfall::blend::GroupSpec {
+    footfall::blend::GroupSpec {
+        name: name.into(),
+        clips: clips.iter().map(|c| c.to_string()).collect(),
+    }
+}
+
+#[test]
+fn motion_groups_weigh_their_styles_and_blend_inside_each_by_velocity() {
+    let a = biped(&DemoOptions::default());
+    let specs = [
+        group("walking", &["walk", "idle"]),
+        group("running", &["run", "idle"]),
+    ];
+    let set = MotionSet::grouped(&a, &specs, true).unwrap();
+    let g = set.groups();
+    assert_eq!(g.len(), 2);
+    assert_eq!(
+        (g[0].name.as_str(), g[1].name.as_str()),
+        ("walking", "running")
+    );
+    // Each group: its cycle forwards, backwards, then its grounded pose,
+    // laid out one group after the other.
+    assert_eq!((g[0].range.clone(), g[1].range.clone()), (0..3, 3..6));
+    assert_eq!((g[0].grounded, g[1].grounded), (Some(2), Some(5)));
+    assert_eq!(set.group("running"), Some(1));
+    for m in &set.motions()[g[1].range.clone()] {
+        assert_eq!(m.group, 1);
+    }
+    // A group alone is exactly that group as the only one.
+    let walking = MotionSet::grouped(&a, &specs[..1], true).unwrap();
+    let mut w = vec![f32::NAN; set.len()];
+    let mut alone = vec![f32::NAN; walking.len()];
+    for v in [
+        Vec3::ZERO,
+        Vec3::Z * 0.7,
+        Vec3::Z * 1.4,
+        Vec3::X * 0.5,
+        -Vec3::Z,
+    ] {
+        set.weights(v, &[1.0, 0.0], &mut w).unwrap();
+        walking.weights(v, &[1.0], &mut alone).unwrap();
+        assert_eq!(&w[..3], &alone[..], "{v}");
+        assert!(w[3..].iter().all(|&x| x == 0.0), "{w:?}");
+    }
+    // Half and half: each group carries half, blended by velocity inside.
+    set.weights(Vec3::Z * 1.4, &[2.0, 2.0], &mut w).unwrap();
+    let (a0, a1): (f32, f32) = (w[..3].iter().sum(), w[3..].iter().sum());
+    assert!((a0 - 0.5).abs() < 1e-5 && (a1 - 0.5).abs() < 1e-5, "{w:?}");
+    // All zero, negative or NaN: the first group alone.
+    for bad in [[0.0, 0.0], [-1.0, 0.0], [f32::NAN, f32::NAN]] {
+        set.weights(Vec3::Z, &bad, &mut w).unwrap();
+        assert!(
+            (w[..3].iter().sum::<f32>() - 1.0).abs() < 1e-5,
+            "{bad:?}: {w:?}"
+        );
+    }
+    // One clock: the run's cycle is synchronised with the walk's.
+    let plain = MotionSet::new(&a, true).unwrap();
+    let offset = |s: &MotionSet, clip: &str| {
+        s.motions()
+            .iter()
+            .find(|m| a[m.clip].name == clip && !m.reversed)
+            .unwrap()
+            .phase_offset
+    };
+    assert!(
+        (offset(&set, "run")
+            - offset(&set, "walk")
+            - (offset(&plain, "run") - offset(&plain, "walk")))
+        .abs()
+            < 1e-4
+    );
+}
+
+#[test]
+fn bad_motion_groups_are_refused_with_the_reason() {
+    let a = biped(&DemoOptions::default());
+    let cases = [
+        (vec![group("x", &["walk", "hop"])], "no clip named 'hop'"),
+        (vec![group("x", &["idle"])], "no walk or run cycle"),
+        (
+            vec![group("x", &["walk", "idle", "idle"])],
+            "two grounded clips",
+        ),
+        (
+            vec![group("x", &["walk"]), group("x", &["run"])],
+            "two motion groups are named 'x'",
+        ),
+    ];
+    for (specs, want) in cases {
+        let e = MotionSet::grouped(&a, &specs, true)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(want), "{specs:?}: {e}");
+    }
+    // No groups: the one default group, as MotionSet::new.
+    let set = MotionSet::grouped(&a, &[], true).unwrap();
+    assert_eq!(set, MotionSet::new(&a, true).unwrap());
+    assert_eq!(set.groups()[0].name, footfall::blend::DEFAULT_GROUP);
 }

@@ -343,3 +343,82 @@ fn flight_paths_run_between_the_footprints() {
     assert!(drawn > 50, "{drawn}");
     assert!(!footfall::solver::flight_path(&loco, &ch, 99, &mut path));
 }
+
+#[test]
+fn fading_from_one_motion_group_to_another_keeps_the_feet_planted() {
+    let d = demo::build("biped", &Default::default()).unwrap();
+    let rig = d.truth_rig().unwrap();
+    let analyses = analysis::analyse_all(&d.model, &rig, &AnalysisOptions::default()).unwrap();
+    let spec = |name: &str, clips: [&str; 2]| footfall::blend::GroupSpec {
+        name: name.into(),
+        clips: clips.iter().map(|c| c.to_string()).collect(),
+    };
+    let groups = [
+        spec("walking", ["walk", "idle"]),
+        spec("running", ["run", "idle"]),
+    ];
+    let loco = Locomotion::grouped(
+        Arc::new(d.model.clone()),
+        rig,
+        analyses,
+        &Params::default(),
+        &groups,
+    )
+    .unwrap();
+    let mut ch = Character::new(&loco).unwrap();
+    assert_eq!(ch.group_weights(), &[1.0, 0.0]);
+    assert!(ch.set_group_weights(&[1.0]).is_err());
+    assert!(ch.set_group_weights(&[1.0, f32::NAN]).is_err());
+    assert!(ch.set_group_weights(&[-1.0, 1.0]).is_err());
+    let floor = Plane::horizontal(0.0).unwrap();
+    let (dt, speed) = (1.0 / 60.0, 2.0);
+    let running = loco.motions.groups()[1].range.clone();
+    let mut planted_at: Vec<Option<Vec3>> = vec![None; loco.rig.legs.len()];
+    let (mut skate, mut walking_duration) = (0.0f32, 0.0);
+    for k in 0..360 {
+        if k == 150 {
+            walking_duration = ch.cycle_duration;
+            ch.set_group_weights(&[0.0, 3.0]).unwrap();
+        }
+        let input = Input {
+            position: Vec3::new(0.0, 0.0, speed * k as f32 * dt),
+            orientation: Quat::IDENTITY,
+            velocity: Vec3::new(0.0, 0.0, speed),
+            angular_speed: 0.0,
+            dt,
+        };
+        tick(&loco, &mut ch, &input, &floor);
+        let share: f32 = ch.weights[running.clone()].iter().sum();
+        if k < 150 {
+            assert!(share < 1e-6, "tick {k}: the running group has {share}");
+        }
+        if k < 60 {
+            continue;
+        }
+        for (l, start) in planted_at.iter_mut().enumerate() {
+            let heel = heel_world(&loco, &ch, l);
+            if ch.legs[l].phase == LegPhase::Planted {
+                let s = *start.get_or_insert(heel);
+                skate = skate.max(Vec3::new(heel.x - s.x, 0.0, heel.z - s.z).length());
+            } else {
+                *start = None;
+            }
+        }
+    }
+    let share: f32 = ch.weights[running].iter().sum();
+    println!(
+        "cycle {walking_duration:.3} s walking → {:.3} s running at {speed} m/s; skate {skate:.5} m",
+        ch.cycle_duration
+    );
+    assert!(share > 0.99, "after 3.5 s the running group has {share}");
+    // The run's longer strides at the same speed: a slower cadence.
+    assert!(
+        ch.cycle_duration > walking_duration * 1.2,
+        "cycle {walking_duration} → {}",
+        ch.cycle_duration
+    );
+    assert!(
+        skate < 0.002,
+        "a planted heel slid {skate:.4} m through the fade"
+    );
+}

@@ -28,7 +28,7 @@ pub mod sync;
 
 pub use cycle_rules::{CycleRules, Motion, NativeCycle, RunCycle};
 pub use interpolate::PolarGradientBands;
-pub use motion_set::{BlendMotion, MotionSet};
+pub use motion_set::{BlendMotion, GroupSpec, MotionGroup, MotionSet, DEFAULT_GROUP};
 pub use smoothing::{
     approach, smooth_cyclic, weighted_cyclic_mean, WeightSmoother, DEFAULT_BLEND_SMOOTHING_S,
 };

@@ -4,7 +4,7 @@
 
 use crate::{
     analysis::{self, cycle, AnalysisOptions, ClipAnalysis, ClipKind},
-    blend::{CycleRules, MotionSet},
+    blend::{CycleRules, GroupSpec, MotionSet},
     params::Params,
     Error, Model, Rig,
 };
@@ -58,6 +58,20 @@ impl Locomotion {
         analyses: Vec<ClipAnalysis>,
         params: &Params,
     ) -> Result<Self, Error> {
+        Self::grouped(model, rig, analyses, params, &[])
+    }
+
+    /// [`Locomotion::new`] with the clips in motion groups (SPEC 1; see
+    /// [`MotionSet::grouped`]): a character then blends its styles by the
+    /// weights the game gives [`Character::set_group_weights`](super::Character::set_group_weights).
+    /// No groups: one group of every cycle and the first grounded clip.
+    pub fn grouped(
+        model: Arc<Model>,
+        rig: Rig,
+        analyses: Vec<ClipAnalysis>,
+        params: &Params,
+        groups: &[GroupSpec],
+    ) -> Result<Self, Error> {
         params.validate()?;
         if analyses.len() != model.clips.len() {
             return Err(Error::Invalid(format!(
@@ -72,7 +86,7 @@ impl Locomotion {
                     .into(),
             ));
         }
-        let motions = MotionSet::new(&analyses, true)?;
+        let motions = MotionSet::grouped(&analyses, groups, true)?;
         let played = motions
             .motions()
             .iter()

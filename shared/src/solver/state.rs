@@ -106,6 +106,8 @@ pub struct Character {
     pub phase: f32,
     pub cycle_duration: f32,
     pub(super) idle_time: f32,
+    /// The game's weight per motion group (`Locomotion::motions.groups()`).
+    pub(super) group_weights: Vec<f32>,
     pub(super) target: Vec<f32>,
     pub(super) smoother: WeightSmoother,
     pub(super) scratch: BlendScratch,
@@ -113,6 +115,8 @@ pub struct Character {
     pub(super) animated_space: ModelSpace,
     pub(super) chain_rot: Vec<Quat>,
     pub(super) chain_pos: Vec<Vec3>,
+    /// Chain joint rotations (model space) as animated.
+    pub(super) chain_ori: Vec<Quat>,
     /// Chain joint positions after the IK turns.
     pub(super) chain_new: Vec<Vec3>,
     /// Per leg, this tick's blended heel → toe vector at stance.
@@ -139,6 +143,34 @@ pub struct Character {
 }
 
 impl Character {
+    /// The game's weights of the motion groups (SPEC 1: walking,
+    /// sneaking, limping… as the asset's `Locomotion::motions.groups()`
+    /// lists them), any scale; all weight starts on the first group. The
+    /// blend fades to a change over the blend smoothing time, on one clock,
+    /// so the feet stay in step. Fails when `weights` has not one entry
+    /// per group or one is negative or not finite.
+    pub fn set_group_weights(&mut self, weights: &[f32]) -> Result<(), Error> {
+        if weights.len() != self.group_weights.len() {
+            return Err(Error::invalid(format!(
+                "{} group weights for {} motion groups",
+                weights.len(),
+                self.group_weights.len()
+            )));
+        }
+        if let Some(w) = weights.iter().find(|w| !(w.is_finite() && **w >= 0.0)) {
+            return Err(Error::invalid(format!(
+                "a motion group weight must be finite and not negative, got {w}"
+            )));
+        }
+        self.group_weights.copy_from_slice(weights);
+        Ok(())
+    }
+
+    /// The motion groups' weights as last set.
+    pub fn group_weights(&self) -> &[f32] {
+        &self.group_weights
+    }
+
     /// This tick's blended clips before grounding and IK: the pose the
     /// animator made, which `pose` departs from only where the terrain
     /// demands it (eval's fidelity compares the two; a viewer can show
@@ -204,6 +236,9 @@ impl Character {
             phase: 0.0,
             cycle_duration: 1.0,
             idle_time: 0.0,
+            group_weights: (0..loco.motions.groups().len())
+                .map(|g| if g == 0 { 1.0 } else { 0.0 })
+                .collect(),
             target: initial,
             smoother,
             scratch: BlendScratch::new(loco),
@@ -211,6 +246,7 @@ impl Character {
             animated_space: ModelSpace::new(sk),
             chain_rot: vec![Quat::IDENTITY; longest],
             chain_pos: vec![Vec3::ZERO; longest],
+            chain_ori: vec![Quat::IDENTITY; longest],
             chain_new: vec![Vec3::ZERO; longest],
             leg_foot: vec![Vec3::Z; loco.rig.legs.len()],
             feet: vec![Vec3::ZERO; loco.rig.legs.len()],

@@ -198,7 +198,11 @@ fn frame(ch: &mut Character, input: &Input) -> Frame {
 /// Steps 1–2: blend weights from the velocity, then the cycle duration.
 fn weights_and_duration(loco: &Locomotion, ch: &mut Character, f: &Frame) {
     let local_v = f.orientation.inverse() * f.velocity;
-    if loco.motions.weights(local_v, &mut ch.target).is_ok() {
+    if loco
+        .motions
+        .weights(local_v, &ch.group_weights, &mut ch.target)
+        .is_ok()
+    {
         if ch.started {
             ch.smoother.update(&ch.target, f.dt);
         } else {
