@@ -188,8 +188,14 @@ impl Track {
     /// floats (`w` unused for vectors).
     #[inline]
     pub fn sample(&self, t: f32) -> Vec4 {
+        self.sample_segment(self.segment(t))
+    }
+
+    /// The value in segment `(k, u, dt)` of [`Track::segment`] (found
+    /// for this track, or for another with the same key times).
+    #[inline]
+    fn sample_segment(&self, (k, u, dt): (usize, f32, f32)) -> Vec4 {
         let c = self.property.components();
-        let (k, u, dt) = self.segment(t);
         let read = |i: usize| -> Vec4 {
             let s = &self.values[i..i + c];
             if c == 4 {
@@ -276,6 +282,14 @@ pub struct Clip {
     pub name: String,
     duration: f32,
     tracks: Vec<Track>,
+    /// Per track: its key times are those of the track before it, so
+    /// sampling reuses that track's segment instead of searching again
+    /// (glTF exporters and the demo builder key every channel of a clip
+    /// at the same instants). Derived from `tracks` by [`Clip::new`];
+    /// not serialised (nothing deserialises a clip without it, and
+    /// without it each track only searches on its own).
+    #[serde(skip)]
+    shares_times: Vec<bool>,
 }
 
 impl Clip {
@@ -305,10 +319,14 @@ impl Clip {
             }
         }
         let duration = tracks.iter().map(Track::end_time).fold(0.0, f32::max);
+        let shares_times = (0..tracks.len())
+            .map(|i| i > 0 && tracks[i].times == tracks[i - 1].times)
+            .collect();
         Ok(Self {
             name,
             duration,
             tracks,
+            shares_times,
         })
     }
 
@@ -352,8 +370,12 @@ impl Clip {
     pub fn sample_into(&self, t: f32, wrap: Wrap, pose: &mut Pose) {
         let t = self.wrap_time(t, wrap);
         let locals = pose.locals_mut();
-        for track in &self.tracks {
-            let v = track.sample(t);
+        let mut segment = (0, 0.0, 0.0);
+        for (i, track) in self.tracks.iter().enumerate() {
+            if !self.shares_times.get(i).copied().unwrap_or(false) {
+                segment = track.segment(t);
+            }
+            let v = track.sample_segment(segment);
             let x = &mut locals[track.joint as usize];
             match track.property {
                 Property::Translation => x.translation = v.truncate(),

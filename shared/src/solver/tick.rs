@@ -819,6 +819,7 @@ fn solve_leg(loco: &Locomotion, ch: &mut Character, l: usize, leg: &crate::Leg, 
     let m = leg.chain.len();
     for (i, &j) in leg.chain.iter().enumerate() {
         ch.chain_pos[i] = ms.get(j as usize).transform_point3(Vec3::ZERO);
+        ch.chain_ori[i] = crate::math::rotation_of(ms.get(j as usize));
     }
     let tip_target = if leg.separate_foot() {
         // The chain's tip carries the foot as animated: keep its offset.
@@ -874,33 +875,52 @@ fn solve_leg(loco: &Locomotion, ch: &mut Character, l: usize, leg: &crate::Leg, 
     // short of straight, which is not a miss).
     let miss = ch.chain_new[m - 1].distance(tip_target);
     ch.legs[l].reach_failed = capped || (clamped && miss > REACH_TOLERANCE * loco.leg_length);
-    let carried = |ch: &Character, j: u16| -> Affine3A {
-        let old = *ms.get(j as usize);
-        match carrier(sk, &leg.chain, j) {
-            Some(k) => {
-                let d = ch.chain_rot[k.min(m - 2)];
-                Affine3A::from_translation(ch.chain_new[k])
-                    * Affine3A::from_quat(d)
-                    * Affine3A::from_translation(-ch.chain_pos[k])
-                    * old
-            }
+    // A joint's new global rotation: its animated one turned by the
+    // chain segment that carries it. (The turn is about a point, which
+    // moves translations, not rotations, so the rotations need no
+    // matrices: the chain joints' animated rotations are taken from their
+    // matrices once, in `chain_ori`, and reused as the next joint's
+    // parent.)
+    let turned = |ch: &Character, j: u16| -> Quat {
+        let (k, old) = match leg.chain.iter().position(|&c| c == j) {
+            Some(i) => (Some(i), ch.chain_ori[i]),
+            None => (
+                carrier(sk, &leg.chain, j),
+                crate::math::rotation_of(ms.get(j as usize)),
+            ),
+        };
+        match k {
+            Some(k) => (ch.chain_rot[k.min(m - 2)] * old).normalize(),
             None => old,
         }
     };
-    let parent_of = |ch: &Character, j: u16| -> Affine3A {
-        sk.parent(j).map_or(Affine3A::IDENTITY, |p| carried(ch, p))
-    };
+    let parent_turned =
+        |ch: &Character, j: u16| sk.parent(j).map_or(Quat::IDENTITY, |p| turned(ch, p));
     for (i, &j) in leg.chain.iter().enumerate().take(m - 1) {
-        let new = (ch.chain_rot[i] * crate::math::rotation_of(ms.get(j as usize))).normalize();
-        let parent = crate::math::rotation_of(&parent_of(ch, j));
+        let new = (ch.chain_rot[i] * ch.chain_ori[i]).normalize();
+        let parent = parent_turned(ch, j);
         ch.pose[j as usize].rotation = (parent.inverse() * new).normalize();
     }
     // The foot: its animated orientation turned by the tilt.
     let foot_new = (tilt * crate::math::rotation_of(ankle_m)).normalize();
-    let p = parent_of(ch, leg.ankle);
-    ch.pose[leg.ankle as usize].rotation =
-        (crate::math::rotation_of(&p).inverse() * foot_new).normalize();
+    let parent = parent_turned(ch, leg.ankle);
+    ch.pose[leg.ankle as usize].rotation = (parent.inverse() * foot_new).normalize();
     if leg.separate_foot() {
+        // Its position too, through the full matrix of its parent carried
+        // by the chain.
+        let p = sk.parent(leg.ankle).map_or(Affine3A::IDENTITY, |p| {
+            let old = *ms.get(p as usize);
+            match carrier(sk, &leg.chain, p) {
+                Some(k) => {
+                    let d = ch.chain_rot[k.min(m - 2)];
+                    Affine3A::from_translation(ch.chain_new[k])
+                        * Affine3A::from_quat(d)
+                        * Affine3A::from_translation(-ch.chain_pos[k])
+                        * old
+                }
+                None => old,
+            }
+        });
         ch.pose[leg.ankle as usize].translation = p.inverse().transform_point3(target);
     }
 }
