@@ -156,6 +156,7 @@ fn an_empty_rig_is_an_error() {
     let rig = Rig {
         legs: vec![],
         ground_height: 0.0,
+        groups: vec![],
     };
     let e = analysis::analyse(
         &d.model,

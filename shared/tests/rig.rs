@@ -925,3 +925,47 @@ fn meshless_builtins_find_the_same_joints() {
         }
     }
 }
+
+#[test]
+fn a_rig_files_motion_groups_set_up_the_characters_styles() {
+    use footfall::{params::Params, solver::Locomotion};
+    use std::sync::Arc;
+    let model = robot();
+    let detected = detect(&model).unwrap();
+    let mut file = RigFile::from_rig(&detected, &model.skeleton);
+    let text = file
+        .to_json_pretty()
+        .replacen(
+            "{",
+            r#"{"groups": [{"name": "walking", "clips": ["Walking", "Idle"]}, {"name": "running", "clips": ["Running", "Idle"]}],"#,
+            1,
+        );
+    file = RigFile::from_json(&text).unwrap();
+    let rig = file.resolve(&model).unwrap();
+    assert_eq!(rig.groups.len(), 2);
+    // Written back, the groups survive.
+    assert!(RigFile::from_rig(&rig, &model.skeleton)
+        .to_json_pretty()
+        .contains("\"running\""));
+    let loco =
+        Locomotion::analyse(Arc::new(model.clone()), rig.clone(), &Params::default()).unwrap();
+    let groups = loco.motions.groups();
+    assert_eq!(groups.len(), 2);
+    for (g, clip) in groups.iter().zip(["Walking", "Running"]) {
+        let names: Vec<&str> = loco.motions.motions()[g.range.clone()]
+            .iter()
+            .map(|m| model.clips[m.clip].name.as_str())
+            .collect();
+        // The cycle forwards and backwards, then the idle.
+        assert_eq!(names, [clip, clip, "Idle"], "{}", g.name);
+    }
+    // A clip that is no walk, run or idle is refused with the analysis'
+    // reason.
+    let mut bad = rig;
+    bad.groups[0].clips.push("Punch".into());
+    let e = Locomotion::analyse(Arc::new(model), bad, &Params::default())
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(e.contains("'Punch' is neither"), "{e}");
+}

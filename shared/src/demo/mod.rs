@@ -231,6 +231,7 @@ impl Demo {
         Ok(crate::Rig {
             legs,
             ground_height: 0.0,
+            groups: Vec::new(),
         })
     }
 }

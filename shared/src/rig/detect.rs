@@ -224,6 +224,7 @@ pub fn detect_with(model: &Model, options: &DetectOptions) -> Result<Rig, Error>
     Ok(Rig {
         legs,
         ground_height,
+        groups: Vec::new(),
     })
 }
 

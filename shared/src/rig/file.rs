@@ -9,9 +9,16 @@
 //!       "heel_offset": [0.0, -0.08, -0.06], "toe_tip_offset": [0.0, -0.025, 0.07],
 //!       "foot_length": 0.26, "foot_width": 0.09 },
 //!     { "name": "right", "hip": "thigh_r", "ankle": "foot_r" }
+//!   ],
+//!   "groups": [
+//!     { "name": "walking", "clips": ["walk", "idle"] },
+//!     { "name": "sneaking", "clips": ["sneak", "crouch"] }
 //!   ]
 //! }
 //! ```
+//!
+//! `groups` (optional) puts the clips in motion groups (SPEC 1), whose
+//! weights a game sets per character (`Character::set_group_weights`).
 //!
 //! Only `name`, `hip` and `ankle` are required. Whatever is left out is
 //! derived exactly as [`detect`](super::detect) derives it, from the same
@@ -35,6 +42,11 @@ pub struct RigFile {
     pub ground_height: Option<f32>,
     /// One to [`MAX_LEGS`] legs.
     pub legs: Vec<LegSpec>,
+    /// Motion groups (SPEC 1): `[{"name": "walking", "clips": ["Walk",
+    /// "Idle"]}, …]`, checked against the clips when the character is set
+    /// up. Absent: one group of every cycle and the first grounded clip.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub groups: Vec<crate::blend::GroupSpec>,
 }
 
 /// One leg of a [`RigFile`]; joints are named as in the model.
@@ -116,6 +128,7 @@ impl RigFile {
                 .map_or_else(|| format!("#{j}"), |joint| joint.name.clone())
         };
         RigFile {
+            groups: rig.groups.clone(),
             ground_height: Some(rig.ground_height),
             legs: rig
                 .legs
@@ -247,6 +260,7 @@ impl RigFile {
         Ok(Rig {
             legs,
             ground_height,
+            groups: self.groups.clone(),
         })
     }
 }
@@ -455,6 +469,7 @@ mod tests {
             foot_width: None,
         };
         let ok = RigFile {
+            groups: Vec::new(),
             ground_height: None,
             legs: vec![leg("a"), leg("b")],
         };
@@ -480,11 +495,13 @@ mod tests {
         ground.ground_height = Some(f32::NAN);
         assert!(ground.validate().is_err());
         let none = RigFile {
+            groups: Vec::new(),
             ground_height: None,
             legs: Vec::new(),
         };
         assert!(none.validate().is_err());
         let many = RigFile {
+            groups: Vec::new(),
             ground_height: None,
             legs: (0..=MAX_LEGS).map(|i| leg(&format!("l{i}"))).collect(),
         };

@@ -55,4 +55,8 @@ pub struct Rig {
     pub legs: Vec<Leg>,
     /// Height of the floor the clips were animated on (SPEC §0), metres.
     pub ground_height: f32,
+    /// The clips' motion groups (SPEC 1), by clip name; none: one group
+    /// of every cycle and the first grounded clip.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub groups: Vec<crate::blend::GroupSpec>,
 }

@@ -58,13 +58,15 @@ impl Locomotion {
         analyses: Vec<ClipAnalysis>,
         params: &Params,
     ) -> Result<Self, Error> {
-        Self::grouped(model, rig, analyses, params, &[])
+        let groups = rig.groups.clone();
+        Self::grouped(model, rig, analyses, params, &groups)
     }
 
     /// [`Locomotion::new`] with the clips in motion groups (SPEC 1; see
     /// [`MotionSet::grouped`]): a character then blends its styles by the
     /// weights the game gives [`Character::set_group_weights`](super::Character::set_group_weights).
     /// No groups: one group of every cycle and the first grounded clip.
+    /// ([`Locomotion::new`] takes the groups of the rig, `Rig::groups`.)
     pub fn grouped(
         model: Arc<Model>,
         rig: Rig,
