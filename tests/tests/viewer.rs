@@ -15,7 +15,7 @@ use fantoccini::{
     actions::{InputSource, KeyAction, KeyActions},
     Client, ClientBuilder,
 };
-use footfall_tests::{http, scratch_dir, workspace_root, Server};
+use footfall_tests::{data_path, http, scratch_dir, workspace_root, Server};
 use serde_json::{json, Value};
 use std::{
     io::{BufRead, BufReader, Write},
@@ -630,7 +630,8 @@ fn two_hundred_streamed_characters_wasm_cost_a_frame() {
     });
 }
 
-fn server_characters(server: &Server) -> usize {
+/// World 1's characters as the server lists them.
+fn server_character_list(server: &Server) -> Vec<Value> {
     let v: Value = http()
         .get(format!("{}/api/v1/worlds/1", server.url))
         .call()
@@ -638,5 +639,179 @@ fn server_characters(server: &Server) -> usize {
         .body_mut()
         .read_json()
         .expect("JSON");
-    v["character_list"].as_array().map_or(0, |l| l.len())
+    v["character_list"].as_array().cloned().unwrap_or_default()
+}
+
+fn server_characters(server: &Server) -> usize {
+    server_character_list(server).len()
+}
+
+/// Presses and releases `key` once.
+async fn press(c: &Client, key: char) {
+    let keys = KeyActions::new("keyboard".into())
+        .then(KeyAction::Down { value: key })
+        .then(KeyAction::Up { value: key });
+    c.perform_actions(keys).await.expect("press a key");
+}
+
+/// Drops a file named `name` holding `bytes` on the page, as dragging it
+/// from a file manager does: a File in a DataTransfer on a `drop` event.
+async fn drop_file(c: &Client, name: &str, bytes: &[u8]) {
+    let script = r#"
+        const [bytes, name] = arguments;
+        const file = new File([new Uint8Array(bytes)], name, { type: "model/gltf-binary" });
+        const dt = new DataTransfer();
+        dt.items.add(file);
+        const target = document.getElementById("view");
+        target.dispatchEvent(new DragEvent("dragover", { dataTransfer: dt, bubbles: true, cancelable: true }));
+        target.dispatchEvent(new DragEvent("drop", { dataTransfer: dt, bubbles: true, cancelable: true }));
+        return true;
+    "#;
+    c.execute(script, vec![json!(bytes), json!(name)])
+        .await
+        .expect("dispatch the drop");
+}
+
+/// Whether the page has an element matching `selector`.
+async fn has(c: &Client, selector: &str) -> bool {
+    c.execute(
+        "return document.querySelector(arguments[0]) !== null;",
+        vec![json!(selector)],
+    )
+    .await
+    .expect("query the page")
+        == true
+}
+
+/// The debug views, each toggled by its key, draw (window.footfall
+/// counts what each drew); then Fox.glb dropped on the page is uploaded,
+/// its clips plotted and a wanderer of it walks in the server's world;
+/// and a file of random bytes named bad.glb is refused in words while the
+/// page keeps drawing.
+#[test]
+fn debug_views_toggle_by_key_and_a_dropped_glb_is_uploaded_plotted_and_spawned() {
+    let _one = ONE_BROWSER.lock().unwrap_or_else(|e| e.into_inner());
+    let server = viewer_server("debug");
+    let driver = Driver::start();
+    let profile = scratch_dir("viewer-debug-profile");
+    let fox = std::fs::read(data_path("Fox.glb")).expect("read Fox.glb");
+    runtime().block_on(async {
+        let c = browser(&driver, &profile).await;
+        c.goto(&format!("{}/", server.url)).await.expect("load the page");
+        let s = wait_for(&c, "the stream drawn", 120, |s| {
+            drawing(s) && s["ownCharacter"].is_u64()
+        })
+        .await;
+        for name in ["flight", "blend", "cycles", "plot"] {
+            assert_eq!(s["views"][name], false, "{name} is on at the start: {s}");
+        }
+        // P flight paths, B blend graph, C leg cycles, I clip plot.
+        for key in ['p', 'b', 'c', 'i'] {
+            press(&c, key).await;
+        }
+        let s = wait_for(&c, "every debug view on and drawing", 60, |s| {
+            let d = &s["drawn"];
+            ["flight", "blend", "cycles", "plot"]
+                .iter()
+                .all(|v| s["views"][v] == true)
+                && d["flightMarkers"].as_u64().unwrap_or(0) > 0
+                && d["blendDots"].as_u64().unwrap_or(0) >= 3
+                && d["cycleSamples"].as_u64().unwrap_or(0) > 30
+                && d["plotClips"].as_u64().unwrap_or(0) >= 1
+                && s["plotClip"].is_string()
+        })
+        .await;
+        println!("debug views: drawn {} (plot of {} / {})", s["drawn"], s["plotModel"], s["plotClip"]);
+        assert!(has(&c, "#plot svg").await, "no plot <svg> in the panel");
+        assert!(has(&c, "input[data-view=flight]:checked").await, "the panel's checkbox did not follow the key");
+        assert!(s["error"].is_null(), "the page shows an error: {s}");
+        screenshot(&c, "debug-views").await;
+        // The same key turns a view off again.
+        press(&c, 'b').await;
+        wait_for(&c, "the blend graph off", 20, |s| {
+            s["views"]["blend"] == false && s["drawn"]["blendDots"] == 0
+        })
+        .await;
+
+        // Fox.glb dropped on the page.
+        let before = server_characters(&server);
+        drop_file(&c, "Fox.glb", &fox).await;
+        let s = wait_for(&c, "the fox uploaded and spawned", 120, |s| {
+            matches!(s["upload"]["stage"].as_str(), Some("done") | Some("error"))
+        })
+        .await;
+        println!("drop Fox.glb: {}", s["upload"]);
+        assert_eq!(s["upload"]["stage"], "done", "{s}");
+        let model = s["upload"]["model"].as_str().expect("a model id").to_owned();
+        let character = s["upload"]["character"].as_u64().expect("a character id");
+        let list = server_character_list(&server);
+        let fox_character = list
+            .iter()
+            .find(|c| c["id"].as_u64() == Some(character))
+            .unwrap_or_else(|| panic!("character {character} is not in world 1: {list:?}"));
+        assert_eq!(fox_character["model"], model.as_str());
+        assert_eq!(fox_character["controller"], "wander");
+        assert_eq!(server_characters(&server), before + 1);
+        let s = wait_for(&c, "the fox's clips plotted", 60, |s| {
+            s["plotModel"] == model.as_str() && s["drawn"]["plotClips"].as_u64().unwrap_or(0) >= 2
+        })
+        .await;
+        println!("fox plot: {} clips, showing {}", s["drawn"]["plotClips"], s["plotClip"]);
+        assert!(has(&c, "#plot svg").await, "no plot <svg> for the fox");
+        let shown: Value = c
+            .execute("return document.querySelector('#plot svg text').textContent;", vec![])
+            .await
+            .expect("the plot's title");
+        assert!(
+            shown.as_str().unwrap_or("").contains(s["plotClip"].as_str().unwrap_or("?")),
+            "the plot's title {shown} names another clip than {}",
+            s["plotClip"]
+        );
+        // Choosing another clip in the <select> plots it.
+        let other: Value = c
+            .execute(
+                "const s = document.getElementById('clip'); s.selectedIndex = s.options.length - 1; \
+                 s.dispatchEvent(new Event('change')); return s.value;",
+                vec![],
+            )
+            .await
+            .expect("choose a clip");
+        wait_for(&c, "the chosen clip plotted", 20, |s| s["plotClip"] == other).await;
+        // The fox is drawn: the stream brought it and the page loaded it.
+        wait_for(&c, "the fox in the page's world", 60, |s| {
+            s["characters"].as_u64().unwrap_or(0) as usize > before && s["error"].is_null()
+        })
+        .await;
+
+        // A bad drop: random bytes named bad.glb.
+        let mut x: u32 = 0x1234_5678;
+        let junk: Vec<u8> = (0..4096)
+            .map(|_| {
+                x ^= x << 13;
+                x ^= x >> 17;
+                x ^= x << 5;
+                x as u8
+            })
+            .collect();
+        drop_file(&c, "bad.glb", &junk).await;
+        let s = wait_for(&c, "the bad drop refused", 30, |s| {
+            s["upload"]["file"] == "bad.glb" && s["upload"]["stage"] == "error"
+        })
+        .await;
+        let message = s["upload"]["message"].as_str().unwrap_or("").to_owned();
+        println!("drop bad.glb: {message}");
+        assert!(message.contains("bad.glb") && message.contains("GLB"), "{message}");
+        let shown: Value = c
+            .execute("return document.getElementById('drop').textContent;", vec![])
+            .await
+            .expect("the drop line");
+        assert_eq!(shown.as_str(), Some(message.as_str()), "the page does not show it");
+        let drawn = s["framesDrawn"].as_f64().unwrap_or(0.0);
+        wait_for(&c, "the page still drawing", 20, |s| {
+            s["framesDrawn"].as_f64().unwrap_or(0.0) > drawn + 30.0 && s["connected"] == true
+        })
+        .await;
+        assert_eq!(server_characters(&server), before + 1, "the bad drop spawned something");
+        c.close().await.expect("close the browser");
+    });
 }

@@ -19,6 +19,34 @@ const MIN_LENGTH: f32 = 0.05;
 pub enum Kind {
     Footprint,
     Next,
+    /// A point of a foot's flight path (the flight-path view).
+    Flight,
+    /// A foot in flight where the pose has it now.
+    Foot,
+}
+
+impl Kind {
+    /// Every kind, in the order the GPU keeps their meshes.
+    pub const ALL: [Kind; 4] = [Kind::Footprint, Kind::Next, Kind::Flight, Kind::Foot];
+
+    /// Its colour (linear RGBA).
+    pub fn colour(self) -> [f32; 4] {
+        match self {
+            Kind::Footprint => [0.1, 0.75, 0.2, 1.0],
+            Kind::Next => [1.0, 0.45, 0.05, 1.0],
+            Kind::Flight => [0.15, 0.45, 1.0, 1.0],
+            Kind::Foot => [0.95, 0.1, 0.6, 1.0],
+        }
+    }
+
+    pub fn index(self) -> usize {
+        self as usize
+    }
+}
+
+/// A small cube of side `size` centred on `at` (flight-path points).
+pub fn dot(at: Vec3, size: f32) -> Mat4 {
+    Mat4::from_scale_rotation_translation(Vec3::splat(size), glam::Quat::IDENTITY, at)
 }
 
 /// The matrix taking the unit cube (−0.5…0.5) to the slab of `f`: centred
@@ -140,5 +168,16 @@ mod tests {
         of(&state, &mut out);
         let kinds: Vec<Kind> = out.iter().map(|m| m.0).collect();
         assert_eq!(kinds, [Kind::Footprint, Kind::Footprint, Kind::Next]);
+    }
+
+    #[test]
+    fn kinds_index_their_colours_and_dots_sit_where_asked() {
+        for (i, k) in Kind::ALL.iter().enumerate() {
+            assert_eq!(k.index(), i);
+        }
+        let m = dot(Vec3::new(1.0, 2.0, 3.0), 0.1);
+        assert!(
+            (m.transform_point3(Vec3::splat(0.5)) - Vec3::new(1.05, 2.05, 3.05)).length() < 1e-6
+        );
     }
 }

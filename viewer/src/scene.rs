@@ -28,6 +28,14 @@ impl Poser {
     }
 }
 
+impl Poser {
+    /// Joint `j` where the last [`DrawList::character`] posed it (model
+    /// space: place it with the character's root).
+    pub fn joint(&self, j: usize) -> Option<Vec3> {
+        self.ms.matrices().get(j).map(|m| Vec3::from(m.translation))
+    }
+}
+
 /// The most matrices one row needs for `model`: its largest skin (at
 /// least one, for rigid meshes).
 pub fn slots_needed(model: &Model) -> usize {
@@ -180,6 +188,14 @@ mod tests {
         list.character(9, 0, &asset, &state, &mut poser);
         assert_eq!(list.items.len(), model.meshes.len());
         assert_eq!(list.pickables[0].id, 9);
+        let ankle = asset.loco.rig.legs[0].ankle as usize;
+        let mut rest_ms = ModelSpace::new(&model.skeleton);
+        rest_ms.compute(&model.skeleton, &model.skeleton.rest_pose());
+        assert_eq!(
+            poser.joint(ankle),
+            Some(Vec3::from(rest_ms.matrices()[ankle].translation))
+        );
+        assert_eq!(poser.joint(usize::MAX), None);
         for item in &list.items {
             let row = &list.bones[item.row as usize * list.width * FLOATS_PER_MATRIX..];
             let mesh = &model.meshes[item.mesh];

@@ -4,14 +4,18 @@
 
 use super::{
     gpu::{Gpu, GpuModel},
-    net::{fetch, Inbox, NetEvent, Socket},
-    status::Status,
+    net::{fetch, post_bytes, Inbox, NetEvent, Socket},
+    overlay::Overlay,
+    panel,
+    status::{Status, Upload},
 };
 use crate::{
     assets::Asset,
+    blendgraph,
     camera::{pick, Orbit},
     controls::Keys,
-    ground,
+    cycles::History,
+    flight, ground,
     interp::{Clock, Tracks, DELAY_TICKS},
     markers,
     netstats::NetStats,
@@ -19,6 +23,8 @@ use crate::{
     own::Own,
     scene::{slots_needed, DrawList, Poser},
     stream::{Control, StreamClient},
+    upload::{self, Decision},
+    views::Views,
 };
 use footfall::{
     solver::Locomotion,
@@ -46,10 +52,20 @@ pub struct Pointer {
     pub wheel: f32,
     /// A click (press and release without dragging) at canvas pixels.
     pub click: Option<(f32, f32)>,
-    /// Debug view: footprint markers (key F).
-    pub show_markers: bool,
-    /// The network panel (key N).
-    pub show_net: bool,
+    /// The debug views and panels on (keys or the panel's checkboxes).
+    pub views: Views,
+    /// The clip chosen in the panel's <select> for the analysis plot.
+    pub clip: Option<String>,
+    /// Files dropped on the page since the last frame.
+    pub dropped: Vec<Dropped>,
+}
+
+/// A file dropped on the page.
+pub struct Dropped {
+    /// Its name (`None`: the drop carried no file).
+    pub name: Option<String>,
+    pub size: usize,
+    pub bytes: Result<Vec<u8>, String>,
 }
 
 /// The streamed world.
@@ -75,6 +91,10 @@ struct Online {
     net: NetStats,
     /// When the next round-trip probe goes out, ms.
     probe_at: f64,
+    /// A dropped model analysed here (model id, analysis) for the plot
+    /// panel, and its character to follow once spawned.
+    dropped_model: Option<(String, Arc<Locomotion>)>,
+    follow_request: Option<u32>,
 }
 
 enum Mode {
@@ -92,7 +112,17 @@ pub struct App {
     posers: HashMap<u32, Poser>,
     models: HashMap<u32, Rc<GpuModel>>,
     last_ms: Option<f64>,
-    show_markers: bool,
+    views: Views,
+    /// The followed character's leg cycles (the cycle graph).
+    history: History,
+    flight_scratch: Vec<Vec3>,
+    overlay: Option<Overlay>,
+    /// Analysis plots per model name, made when first shown.
+    plots: HashMap<String, Rc<Vec<(String, String)>>>,
+    plot_shown: panel::Shown,
+    /// The plot panel shows the dropped model (until another character
+    /// is followed), else the followed character's.
+    plot_dropped: Option<(String, Arc<Locomotion>)>,
     /// The bone row the terrain is drawn with (the identity).
     terrain_row: u32,
     marker_scratch: Vec<(markers::Kind, glam::Mat4)>,
@@ -149,6 +179,8 @@ impl App {
                 ground: None,
                 net: NetStats::default(),
                 probe_at: 0.0,
+                dropped_model: None,
+                follow_request: None,
             }))
         };
         let follow = status.own_character;
@@ -162,7 +194,13 @@ impl App {
             posers: HashMap::new(),
             models: app_models,
             last_ms: None,
-            show_markers: false,
+            views: Views::default(),
+            history: History::default(),
+            flight_scratch: Vec::new(),
+            overlay: Overlay::find(),
+            plots: HashMap::new(),
+            plot_shown: panel::Shown::default(),
+            plot_dropped: None,
             terrain_row: 0,
             marker_scratch: Vec::new(),
             status,
@@ -180,8 +218,12 @@ impl App {
         pointer.drag = (0.0, 0.0);
         pointer.wheel = 0.0;
         let keys = pointer.keys;
-        self.show_markers = pointer.show_markers;
-        self.status.show_net = pointer.show_net;
+        self.views = pointer.views;
+        self.status.views = pointer.views;
+        panel::sync(&self.views);
+        for d in pointer.dropped.drain(..) {
+            self.dropped(d);
+        }
         match &mut self.mode {
             Mode::Offline(o) => {
                 let input = keys.input(o.player_orientation(), o.player_speed);
@@ -202,6 +244,13 @@ impl App {
                     &mut self.posers,
                     &mut self.status,
                 );
+                if let Some((id, loco)) = on.dropped_model.take() {
+                    self.plots.remove(&id);
+                    self.plot_dropped = Some((id, loco));
+                }
+                if let Some(id) = on.follow_request.take() {
+                    self.follow = Some(id);
+                }
                 let own_id = on.own.as_ref().filter(|o| o.predicting()).map(|o| o.id);
                 // Sampled into the buffers of the last frame's states, so a
                 // steady crowd allocates nothing here.
@@ -250,9 +299,11 @@ impl App {
             let (o, d) = self.camera.ray(x, y, w as f32, h as f32);
             if let Some(id) = pick(o, d, &self.list.pickables) {
                 self.follow = Some(id);
+                self.plot_dropped = None;
             }
         }
         self.status.following = self.follow.or(self.status.own_character);
+        self.debug_views(now, pointer.clip.as_deref());
         self.status.frames_drawn += 1;
         if let Some(p) = perf {
             let t2 = p.now();
@@ -270,6 +321,8 @@ impl App {
     fn pose(&mut self) {
         let width = self.asset_slots();
         self.list.begin(width);
+        self.status.drawn.flight_markers = 0;
+        self.status.drawn.flight_legs = 0;
         self.terrain_row = self.list.identity_row();
         for (id, key, state) in &self.states {
             let asset = match &self.mode {
@@ -285,7 +338,30 @@ impl App {
                 .entry(*key)
                 .or_insert_with(|| Poser::new(asset.model()));
             self.list.character(*id, *key, asset, state, poser);
-            if self.show_markers {
+            if self.views.flight {
+                let size = 0.03 * asset.loco.leg_length;
+                self.flight_scratch.clear();
+                self.status.drawn.flight_legs +=
+                    flight::paths(&asset.loco, state, &mut self.flight_scratch);
+                for &p in &self.flight_scratch {
+                    self.list
+                        .marker(markers::Kind::Flight, markers::dot(p, size));
+                }
+                // Where the pose has each foot in flight now.
+                for (leg, l) in asset.loco.rig.legs.iter().zip(&state.legs) {
+                    if l.phase != footfall::solver::LegPhase::Flight {
+                        continue;
+                    }
+                    if let Some(p) = poser.joint(leg.ankle as usize) {
+                        let at = state.root_position + state.root_orientation * p;
+                        self.list
+                            .marker(markers::Kind::Foot, markers::dot(at, 2.0 * size));
+                        self.status.drawn.flight_markers += 1;
+                    }
+                }
+                self.status.drawn.flight_markers += self.flight_scratch.len();
+            }
+            if self.views.footprints {
                 self.marker_scratch.clear();
                 markers::of(state, &mut self.marker_scratch);
                 for &(kind, m) in &self.marker_scratch {
@@ -307,6 +383,109 @@ impl App {
             Some(self.terrain_row),
             &self.models,
         );
+    }
+
+    /// The 2D views (blend graph, cycle graph) of the followed character
+    /// and the analysis plot panel.
+    fn debug_views(&mut self, now: f64, wanted_clip: Option<&str>) {
+        let followed = self
+            .status
+            .following
+            .and_then(|f| self.states.iter().find(|s| s.0 == f));
+        let asset = followed.and_then(|s| match &self.mode {
+            Mode::Offline(o) => o.assets.get(s.1 as usize),
+            Mode::Online(on) => on.client.asset(s.1),
+        });
+        let d = &mut self.status.drawn;
+        (d.blend_dots, d.cycle_samples) = (0, 0);
+        match (followed, self.views.cycles) {
+            (Some((id, _, state)), true) => self.history.push(*id, now / 1000.0, &state.legs),
+            _ => self.history.clear(),
+        }
+        let drawing = followed.is_some() && (self.views.blend || self.views.cycles);
+        if let Some(o) = self
+            .overlay
+            .as_mut()
+            .and_then(|o| o.begin(drawing).then_some(o))
+        {
+            if let (Some((_, _, state)), Some(a)) = (followed, asset) {
+                if self.views.blend {
+                    let g =
+                        blendgraph::layout(&blendgraph::motions(&a.loco), &state.weights, 220.0);
+                    self.status.drawn.blend_dots = o.blend(&g, &a.name);
+                }
+                if self.views.cycles {
+                    let names: Vec<String> =
+                        a.loco.rig.legs.iter().map(|l| l.name.clone()).collect();
+                    self.status.drawn.cycle_samples = o.cycles(&self.history, &names);
+                }
+            }
+        }
+        // The plot: the dropped model's, else the followed character's.
+        let source = match (&self.plot_dropped, asset) {
+            (Some((name, loco)), _) => Some((name.clone(), loco.clone())),
+            (None, Some(a)) => Some((a.name.clone(), a.loco.clone())),
+            (None, None) => None,
+        };
+        let plots = match (&source, self.views.plot) {
+            (Some((name, loco)), true) => Some(
+                self.plots
+                    .entry(name.clone())
+                    .or_insert_with(|| Rc::new(upload::plots(loco)))
+                    .clone(),
+            ),
+            _ => None,
+        };
+        let model = source.as_ref().map(|s| s.0.as_str());
+        self.status.plot_clip = panel::plot(
+            &mut self.plot_shown,
+            model,
+            plots.as_deref().map(|p| &p[..]),
+            wanted_clip,
+        );
+        self.status.drawn.plot_clips = plots.map_or(0, |p| p.len());
+        self.status.plot_model = self.plot_shown.model.clone();
+    }
+
+    /// A file dropped on the page: refused in words, or uploaded.
+    fn dropped(&mut self, d: Dropped) {
+        let online = matches!(self.mode, Mode::Online(_));
+        let file = d.name.clone().unwrap_or_default();
+        let decision = upload::decide(online, d.name.as_deref().map(|n| (n, d.size)));
+        let (bytes, name, on) = match (decision, d.bytes, &self.mode) {
+            (Decision::Refuse(why), _, _) => return self.upload_failed(&file, why),
+            (_, Err(e), _) => {
+                return self.upload_failed(&file, upload::failure(&file, "reading", &e))
+            }
+            (Decision::Upload { name }, Ok(bytes), Mode::Online(on)) => (bytes, name, on),
+            (Decision::Upload { .. }, Ok(_), Mode::Offline(_)) => return,
+        };
+        let message = format!("uploading '{file}'…");
+        panel::drop_line(&message, false);
+        self.status.upload = Some(Upload {
+            file: file.clone(),
+            stage: "uploading",
+            message,
+            ..Default::default()
+        });
+        let (inbox, generation) = (on.inbox.clone(), on.generation);
+        wasm_bindgen_futures::spawn_local(async move {
+            let url = format!("api/v1/models?name={}", js_sys::encode_uri_component(&name));
+            let r = post_bytes(&url, "model/gltf-binary", &bytes).await;
+            inbox
+                .borrow_mut()
+                .push_back((generation, NetEvent::Uploaded(file, bytes, r)));
+        });
+    }
+
+    fn upload_failed(&mut self, file: &str, message: String) {
+        panel::drop_line(&message, true);
+        self.status.upload = Some(Upload {
+            file: file.to_owned(),
+            stage: "error",
+            message,
+            ..Default::default()
+        });
     }
 
     fn asset_slots(&self) -> usize {
@@ -457,6 +636,26 @@ fn online_frame(
                 status.error = Some(format!("spawning your character: {e}"))
             }
             NetEvent::RoundTrip(ms) => on.net.rtt_ms = Some(ms),
+            NetEvent::Uploaded(file, bytes, r) => uploaded(on, status, file, &bytes, r),
+            NetEvent::SpawnedDrop(file, r) => {
+                let id = r.and_then(|(code, body)| upload::spawned_id(code, &body));
+                let Some(u) = status.upload.as_mut().filter(|u| u.file == file) else {
+                    continue;
+                };
+                match id {
+                    Ok(id) => {
+                        u.stage = "done";
+                        u.character = Some(id);
+                        u.message = format!("'{file}' added: character {id} walks in the world");
+                        on.follow_request = Some(id);
+                    }
+                    Err(e) => {
+                        u.stage = "error";
+                        u.message = upload::failure(&file, "spawning", &e);
+                    }
+                }
+                panel::drop_line(&u.message, u.stage == "error");
+            }
             NetEvent::Glb(model, name, bytes) => {
                 let asset =
                     bytes.and_then(|b| Asset::from_glb(&name, &b).map_err(|e| e.to_string()));
@@ -514,6 +713,50 @@ fn online_frame(
     }
     status.own_position = own.position();
     status.prediction = own.predicting().then_some(own.stats);
+}
+
+/// A dropped model's upload answered: analyse it here (for the plot
+/// panel and to draw it), and spawn a wanderer of it; or say why not.
+fn uploaded(
+    on: &mut Online,
+    status: &mut Status,
+    file: String,
+    bytes: &[u8],
+    answer: Result<(u16, Vec<u8>), String>,
+) {
+    let id = answer.and_then(|(code, body)| upload::uploaded_id(code, &body));
+    let result = id.and_then(|id| {
+        let asset =
+            Asset::from_glb(&id, bytes).map_err(|e| format!("it did not analyse here: {e}"))?;
+        Ok((id, asset))
+    });
+    let u = status.upload.get_or_insert_with(Default::default);
+    u.file = file.clone();
+    match result {
+        Ok((id, asset)) => {
+            on.cache.insert(id.clone(), asset.loco.clone());
+            on.dropped_model = Some((id.clone(), asset.loco));
+            u.stage = "spawning";
+            u.model = Some(id.clone());
+            u.message = format!("'{file}' uploaded; adding it to the world…");
+            let near = status.own_position.unwrap_or(PLAYER_START);
+            let world = on.client.welcome().map_or(1, |w| w.world);
+            let (inbox, generation) = (on.inbox.clone(), on.generation);
+            wasm_bindgen_futures::spawn_local(async move {
+                let body = upload::spawn_body(&id, near);
+                let r = fetch(&format!("api/v1/worlds/{world}/characters"), Some(&body)).await;
+                inbox
+                    .borrow_mut()
+                    .push_back((generation, NetEvent::SpawnedDrop(file, r)));
+            });
+            panel::drop_line(&u.message, false);
+        }
+        Err(e) => {
+            u.stage = "error";
+            u.message = upload::failure(&file, "uploading", &e);
+            panel::drop_line(&u.message, true);
+        }
+    }
 }
 
 /// Shows `why`, drops the connection and reconnects shortly.

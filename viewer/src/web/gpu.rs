@@ -128,8 +128,8 @@ impl Gpu {
             markers: Vec::new(),
         };
         let cube = markers::cube();
-        for colour in [[0.1, 0.75, 0.2, 1.0], [1.0, 0.45, 0.05, 1.0]] {
-            let m = gpu.upload(&cube, colour, None)?;
+        for kind in markers::Kind::ALL {
+            let m = gpu.upload(&cube, kind.colour(), None)?;
             gpu.markers.push(m);
         }
         Ok(gpu)
@@ -330,11 +330,7 @@ impl Gpu {
             self.draw_mesh(mesh, item.row, tex);
         }
         for &(kind, row) in &list.markers {
-            let i = match kind {
-                markers::Kind::Footprint => 0,
-                markers::Kind::Next => 1,
-            };
-            if let Some(m) = self.markers.get(i) {
+            if let Some(m) = self.markers.get(kind.index()) {
                 self.draw_mesh(m, row, None);
             }
         }

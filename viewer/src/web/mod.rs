@@ -4,13 +4,18 @@
 mod app;
 mod gpu;
 mod net;
+mod overlay;
+mod panel;
 mod shaders;
 mod status;
 
-use app::{App, Pointer};
+use app::{App, Dropped, Pointer};
 use std::{cell::RefCell, rc::Rc};
 use wasm_bindgen::{closure::Closure, prelude::wasm_bindgen, JsCast, JsValue};
-use web_sys::{HtmlCanvasElement, KeyboardEvent, MouseEvent, WebGl2RenderingContext, WheelEvent};
+use web_sys::{
+    DragEvent, HtmlCanvasElement, HtmlInputElement, HtmlSelectElement, KeyboardEvent, MouseEvent,
+    WebGl2RenderingContext, WheelEvent,
+};
 
 /// A press and release closer than this (pixels) is a click, not a drag.
 const CLICK_SLOP: f32 = 4.0;
@@ -87,11 +92,7 @@ fn listen(
             if p.keys.set(&code, down) {
                 e.prevent_default();
             } else if down && !e.repeat() {
-                match code.as_str() {
-                    "KeyF" => p.show_markers = !p.show_markers,
-                    "KeyN" => p.show_net = !p.show_net,
-                    _ => {}
-                }
+                p.views.key(&code);
             }
         })?;
     }
@@ -131,7 +132,95 @@ fn listen(
         e.prevent_default();
         p.borrow_mut().wheel += e.delta_y() as f32;
     })?;
+    listen_panel(window, pointer)?;
+    listen_drop(window, pointer)
+}
+
+/// The panel's view checkboxes and its clip <select>.
+fn listen_panel(window: &web_sys::Window, pointer: &Rc<RefCell<Pointer>>) -> Result<(), JsValue> {
+    let Some(doc) = window.document() else {
+        return Ok(());
+    };
+    for (name, _) in crate::views::ALL {
+        let Some(el) = doc.query_selector(&format!("input[data-view={name}]"))? else {
+            continue;
+        };
+        let p = pointer.clone();
+        on(&el, "change", move |e: web_sys::Event| {
+            if let Some(input) = e
+                .target()
+                .and_then(|t| t.dyn_into::<HtmlInputElement>().ok())
+            {
+                p.borrow_mut().views.set(name, input.checked());
+            }
+        })?;
+    }
+    if let Some(el) = doc.get_element_by_id("clip") {
+        let p = pointer.clone();
+        on(&el, "change", move |e: web_sys::Event| {
+            if let Some(s) = e
+                .target()
+                .and_then(|t| t.dyn_into::<HtmlSelectElement>().ok())
+            {
+                p.borrow_mut().clip = Some(s.value());
+            }
+        })?;
+    }
     Ok(())
+}
+
+/// A file dropped anywhere on the page: its bytes, read, go to the app.
+fn listen_drop(window: &web_sys::Window, pointer: &Rc<RefCell<Pointer>>) -> Result<(), JsValue> {
+    // Without this the browser opens the file instead.
+    on(window, "dragover", |e: DragEvent| e.prevent_default())?;
+    let p = pointer.clone();
+    on(window, "drop", move |e: DragEvent| {
+        e.prevent_default();
+        let file = e
+            .data_transfer()
+            .and_then(|d| d.files())
+            .and_then(|f| f.get(0));
+        let Some(file) = file else {
+            p.borrow_mut().dropped.push(Dropped {
+                name: None,
+                size: 0,
+                bytes: Err("no file".into()),
+            });
+            return;
+        };
+        let p = p.clone();
+        wasm_bindgen_futures::spawn_local(async move {
+            let bytes = wasm_bindgen_futures::JsFuture::from(file.array_buffer())
+                .await
+                .map(|b| js_sys::Uint8Array::new(&b).to_vec())
+                .map_err(|e| format!("the file could not be read: {e:?}"));
+            p.borrow_mut().dropped.push(Dropped {
+                name: Some(file.name()),
+                size: file.size() as usize,
+                bytes,
+            });
+        });
+    })
+}
+
+/// The first connected gamepad's left stick (centred without one), and
+/// whether there is a pad.
+fn gamepad(window: &web_sys::Window) -> (crate::controls::Stick, bool) {
+    let pads = match window.navigator().get_gamepads() {
+        Ok(p) => p,
+        Err(_) => return (Default::default(), false),
+    };
+    for pad in pads.iter() {
+        let Ok(pad) = pad.dyn_into::<web_sys::Gamepad>() else {
+            continue;
+        };
+        if !pad.connected() {
+            continue;
+        }
+        let axes: Vec<f64> = pad.axes().iter().filter_map(|a| a.as_f64()).collect();
+        return (crate::controls::Stick::from_axes(&axes), true);
+    }
+    (Default::default(), false)
 }
 
 /// requestAnimationFrame, forever: resize the canvas to its box, run a
@@ -153,7 +242,11 @@ fn run(
         }
         {
             let mut app = app.borrow_mut();
-            app.frame(now, cw, ch, &mut pointer.borrow_mut());
+            let (stick, pad) = gamepad(&w2);
+            app.status.gamepad = pad;
+            let mut p = pointer.borrow_mut();
+            p.keys.stick = stick;
+            app.frame(now, cw, ch, &mut p);
             app.status.publish();
         }
         if let Some(cb) = again.borrow().as_ref() {

@@ -19,6 +19,11 @@ pub enum NetEvent {
     RoundTrip(f64),
     /// An uploaded model's GLB, for model id.
     Glb(u32, String, Result<Vec<u8>, String>),
+    /// A dropped file's upload answered (its file name and bytes; the
+    /// HTTP status and body).
+    Uploaded(String, Vec<u8>, Result<(u16, Vec<u8>), String>),
+    /// The character of a dropped model spawned (file name, answer).
+    SpawnedDrop(String, Result<(u16, Vec<u8>), String>),
 }
 
 pub type Inbox = Rc<RefCell<VecDeque<(u32, NetEvent)>>>;
@@ -92,14 +97,32 @@ fn js_error(e: JsValue) -> String {
 /// `fetch(url)` with an optional JSON body (POST); the response's status
 /// and bytes. Only a network failure is an `Err`.
 pub async fn fetch(url: &str, json: Option<&str>) -> Result<(u16, Vec<u8>), String> {
+    request(
+        url,
+        json.map(|b| ("application/json", JsValue::from_str(b))),
+    )
+    .await
+}
+
+/// POSTs `bytes` as `content_type` to `url`: the status and body.
+pub async fn post_bytes(
+    url: &str,
+    content_type: &str,
+    bytes: &[u8],
+) -> Result<(u16, Vec<u8>), String> {
+    let body = js_sys::Uint8Array::from(bytes);
+    request(url, Some((content_type, body.into()))).await
+}
+
+async fn request(url: &str, body: Option<(&str, JsValue)>) -> Result<(u16, Vec<u8>), String> {
     let window = web_sys::window().ok_or("no window")?;
     let init = web_sys::RequestInit::new();
-    if let Some(body) = json {
+    if let Some((content_type, body)) = body {
         init.set_method("POST");
-        init.set_body(&JsValue::from_str(body));
+        init.set_body(&body);
         let headers = web_sys::Headers::new().map_err(js_error)?;
         headers
-            .set("content-type", "application/json")
+            .set("content-type", content_type)
             .map_err(js_error)?;
         init.set_headers(&headers);
     }

@@ -38,7 +38,46 @@ pub struct Status {
     pub net: Option<Net>,
     /// The visitor's predicted character (online, once predicting).
     pub prediction: Option<crate::own::OwnStats>,
-    pub show_net: bool,
+    /// The debug views on (F, N, P, B, C, I or the panel).
+    pub views: crate::views::Views,
+    /// What the debug views drew in the last frame.
+    pub drawn: Drawn,
+    /// The analysis plot shown: the model and clip, and how many clips
+    /// the panel lists.
+    pub plot_model: Option<String>,
+    pub plot_clip: Option<String>,
+    /// What became of the last dropped model.
+    pub upload: Option<Upload>,
+    /// Whether a gamepad is connected (its left stick steers).
+    pub gamepad: bool,
+}
+
+/// Items the debug views drew in the last frame.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Drawn {
+    /// Flight-path points and current-foot markers, and legs in flight.
+    pub flight_markers: usize,
+    pub flight_legs: usize,
+    /// Blend-graph dots (motions and the current velocity).
+    pub blend_dots: usize,
+    /// Cycle-graph samples (all legs).
+    pub cycle_samples: usize,
+    /// Clips the plot's <select> lists.
+    pub plot_clips: usize,
+}
+
+/// A dropped model's progress.
+#[derive(Clone, Debug, Default)]
+pub struct Upload {
+    pub file: String,
+    /// "uploading", "spawning", "done" or "error".
+    pub stage: &'static str,
+    /// The server's id of the model, once uploaded.
+    pub model: Option<String>,
+    /// Its character, once spawned.
+    pub character: Option<u32>,
+    /// What the visitor reads.
+    pub message: String,
 }
 
 #[derive(Clone, Copy, Debug, Default)]
@@ -132,6 +171,32 @@ impl Status {
             set(&js, "movesSent", (p.moves_sent as f64).into());
             set(&o, "prediction", js.into());
         }
+        let v = js_sys::Object::new();
+        for (name, _) in crate::views::ALL {
+            set(&v, name, self.views.get(name).into());
+        }
+        set(&o, "views", v.into());
+        let d = js_sys::Object::new();
+        let dr = &self.drawn;
+        set(&d, "flightMarkers", (dr.flight_markers as u32).into());
+        set(&d, "flightLegs", (dr.flight_legs as u32).into());
+        set(&d, "blendDots", (dr.blend_dots as u32).into());
+        set(&d, "cycleSamples", (dr.cycle_samples as u32).into());
+        set(&d, "plotClips", (dr.plot_clips as u32).into());
+        set(&o, "drawn", d.into());
+        let text = |v: &Option<String>| v.as_deref().map_or(JsValue::NULL, JsValue::from_str);
+        set(&o, "plotModel", text(&self.plot_model));
+        set(&o, "plotClip", text(&self.plot_clip));
+        if let Some(u) = &self.upload {
+            let js = js_sys::Object::new();
+            set(&js, "file", u.file.as_str().into());
+            set(&js, "stage", u.stage.into());
+            set(&js, "model", text(&u.model));
+            set(&js, "character", opt_u32(u.character));
+            set(&js, "message", u.message.as_str().into());
+            set(&o, "upload", js.into());
+        }
+        set(&o, "gamepad", self.gamepad.into());
         set(&window, "footfall", o.into());
         if self.frames_drawn % 15 == 1 {
             self.show(&window);
@@ -143,7 +208,7 @@ impl Status {
         let Some(el) = window.document().and_then(|d| d.get_element_by_id("net")) else {
             return;
         };
-        let text = match (self.show_net, self.net) {
+        let text = match (self.views.net, self.net) {
             (true, Some(n)) => format!(
                 "round trip {} · {:.0} frames/s · {:.1} kB/s · others drawn {:.0} ms behind · prediction: {} · frame work {:.2} ms",
                 n.rtt_ms.map_or("–".into(), |r| format!("{r:.0} ms")),
@@ -162,7 +227,7 @@ impl Status {
             (false, _) => String::new(),
         };
         el.set_text_content(Some(&text));
-        let _ = el.set_attribute("class", if self.show_net { "shown" } else { "" });
+        let _ = el.set_attribute("class", if self.views.net { "shown" } else { "" });
     }
 
     fn show(&self, window: &web_sys::Window) {
@@ -175,11 +240,11 @@ impl Status {
         let line = match &self.error {
             Some(e) => format!("⚠ {e}"),
             None if self.mode == "offline" => format!(
-                "offline · {} characters · tick {} · WASD drives your character · drag to turn the camera, wheel to zoom, click a character to follow it · F footprints · N network",
+                "offline · {} characters · tick {} · WASD drives your character · drag to turn the camera, wheel to zoom, click a character to follow it · F footprints · N network · P flight paths · B blend graph · C cycles · I clip plot",
                 self.characters, self.tick
             ),
             None if self.connected => format!(
-                "connected · {} characters · tick {} · WASD drives your character · drag to turn the camera, wheel to zoom, click a character to follow it · F footprints · N network",
+                "connected · {} characters · tick {} · WASD drives your character · drag to turn the camera, wheel to zoom, click a character to follow it · F footprints · N network · P flight paths · B blend graph · C cycles · I clip plot · drop a .glb to add it",
                 self.characters, self.tick
             ),
             None => "connecting…".to_owned(),
