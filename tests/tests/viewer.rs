@@ -444,6 +444,33 @@ fn offline_runs_the_world_in_the_page_from_a_static_host_and_w_walks() {
         );
         assert!(s["error"].is_null(), "the page shows an error: {s}");
         screenshot(&c, "offline").await;
+        // A gamepad with its left stick pushed up walks the character
+        // like W (the page reads navigator.getGamepads() every frame).
+        c.execute(
+            "navigator.getGamepads = () => [null, { connected: true, axes: [0, -1, 0, 0] }]; return true;",
+            vec![],
+        )
+        .await
+        .expect("plug in a gamepad");
+        let s = wait_for(&c, "the gamepad seen", 20, |s| s["gamepad"] == true).await;
+        let before = xyz(&s["ownPosition"]);
+        tokio::time::sleep(Duration::from_secs(1)).await;
+        c.execute("navigator.getGamepads = () => []; return true;", vec![])
+            .await
+            .expect("unplug the gamepad");
+        let s = wait_for(&c, "the gamepad gone", 20, |s| s["gamepad"] == false).await;
+        let moved = horizontal(before, xyz(&s["ownPosition"]));
+        println!("offline: the stick up for 1 s moved the character {moved:.2} m");
+        assert!(moved > MIN_WALK, "the stick moved the character only {moved:.3} m");
+        // Dropping a model needs the server: said in words.
+        drop_file(&c, "Fox.glb", b"glTF").await;
+        let s = wait_for(&c, "the offline drop refused", 20, |s| {
+            s["upload"]["stage"] == "error"
+        })
+        .await;
+        let message = s["upload"]["message"].as_str().unwrap_or("");
+        println!("offline drop: {message}");
+        assert!(message.contains("needs the server"), "{message}");
         c.close().await.expect("close the browser");
     });
 }

@@ -211,9 +211,12 @@ fn gamepad(window: &web_sys::Window) -> (crate::controls::Stick, bool) {
         Err(_) => return (Default::default(), false),
     };
     for pad in pads.iter() {
-        let Ok(pad) = pad.dyn_into::<web_sys::Gamepad>() else {
+        // Empty slots are null. (Not an instanceof check: the getters are
+        // all that is read.)
+        if !pad.is_object() {
             continue;
-        };
+        }
+        let pad: web_sys::Gamepad = pad.unchecked_into();
         if !pad.connected() {
             continue;
         }
