@@ -258,6 +258,57 @@ mod tests {
         assert!(applied[20..].iter().all(|&n| n == 1), "{applied:?}");
     }
 
+    /// A hostile or confused client: resends, gaps, bursts, oversized
+    /// messages, in random order against random ticks. Whatever it does,
+    /// the server applies a prefix of the client's moves, in order, each
+    /// once, never more than real time plus the bank, and never holds more
+    /// than the queue's capacity.
+    #[test]
+    fn whatever_a_client_sends_moves_apply_once_in_order_within_credit() {
+        let mut rng = 0x9E37_79B9_7F4A_7C15u64;
+        let mut next = move |n: u64| {
+            rng ^= rng << 13;
+            rng ^= rng >> 7;
+            rng ^= rng << 17;
+            rng % n.max(1)
+        };
+        let client: Vec<PlayerInput> = (0..5000).map(|i| mv(i as f32)).collect();
+        let mut q = MoveQueue::default();
+        let mut applied = Vec::new();
+        for tick in 1..=3000u64 {
+            for _ in 0..next(3) {
+                let expected = q.expected;
+                let first = (expected as i64 + next(40) as i64 - 30).max(0) as u64;
+                let len = next(MAX_PER_MESSAGE as u64 + 4) as usize;
+                let from = (first.max(1) - 1) as usize;
+                let moves = &client[from.min(client.len())..(from + len).min(client.len())];
+                let r = q.push(first, moves);
+                let fits = q.waiting() <= MAX_QUEUED;
+                assert!(fits);
+                if first == 0 || first > expected || moves.len() > MAX_PER_MESSAGE {
+                    assert!(
+                        r.is_err(),
+                        "first {first}, expected {expected}, {} moves",
+                        moves.len()
+                    );
+                }
+            }
+            if let Due::Client(n) = q.due() {
+                for _ in 0..n {
+                    applied.push(q.pop().expect("due moves are waiting"));
+                }
+            }
+            assert!(
+                applied.len() as u64 <= tick + u64::from(MAX_CREDIT),
+                "{} moves in {tick} ticks",
+                applied.len()
+            );
+            assert_eq!(q.applied(), applied.len() as u64);
+        }
+        assert!(applied.len() > 1000, "{}", applied.len());
+        assert_eq!(&client[..applied.len()], &applied[..]);
+    }
+
     #[test]
     fn a_quiet_client_starves_after_a_second() {
         let mut q = MoveQueue::default();
