@@ -111,6 +111,11 @@ impl Drop for Driver {
 /// A headless Chromium session with the flags ../shared/TOOLCHAIN.md
 /// found to work here (software WebGL2, no background traffic).
 async fn browser(driver: &Driver, profile: &Path) -> Client {
+    browser_sized(driver, profile, (800, 600)).await
+}
+
+/// [`browser`] with its window `size` (pixels).
+async fn browser_sized(driver: &Driver, profile: &Path, size: (u32, u32)) -> Client {
     let chromium = std::env::var("CHROMIUM").unwrap_or_else(|_| "/usr/bin/chromium".into());
     let caps = json!({
         "browserName": "chrome",
@@ -121,7 +126,7 @@ async fn browser(driver: &Driver, profile: &Path) -> Client {
                 "--enable-unsafe-swiftshader", "--disable-quic", "--no-first-run",
                 "--disable-background-networking", "--disable-component-update",
                 "--disable-sync", "--disable-breakpad", "--disable-crash-reporter",
-                "--window-size=800,600",
+                format!("--window-size={},{}", size.0, size.1),
                 format!("--user-data-dir={}", profile.display()),
             ],
         },
@@ -620,7 +625,10 @@ fn two_hundred_streamed_characters_wasm_cost_a_frame() {
     let driver = Driver::start();
     let profile = scratch_dir("viewer-crowd-profile");
     runtime().block_on(async {
-        let c = browser(&driver, &profile).await;
+        // A small window: the software renderer's pixel work competes with
+        // the page for this machine's two cores, and it is not what is
+        // measured here.
+        let c = browser_sized(&driver, &profile, (320, 240)).await;
         c.goto(&format!("{}/", server.url)).await.expect("load the page");
         let s = wait_for(&c, "200 streamed characters drawn", 120, |s| {
             s["webgl2"] == true
@@ -640,14 +648,17 @@ fn two_hundred_streamed_characters_wasm_cost_a_frame() {
         let frames = b["framesDrawn"].as_f64().unwrap_or(0.0) - a["framesDrawn"].as_f64().unwrap_or(0.0);
         assert!(frames >= 3.0, "only {frames} frames drawn in 5 s: {b}");
         let (ms, update, draw) = (d("workMs") / frames, d("updateMs") / frames, d("drawMs") / frames);
+        let upload = d("uploadMs") / frames;
         let decode = d("decodeMs") / d("framesDecoded").max(1.0);
         let fps = frames / t.elapsed().as_secs_f64();
         println!(
-            "crowd: {} characters, mean over {frames} frames: wasm work {ms:.2} ms a frame = update {update:.2} ms \
-             (network, decoding — {decode:.2} ms a decoded frame —, interpolation, posing, bone rows) \
-             + WebGL submission {draw:.2} ms (bone upload, draw calls); {fps:.1} frames/s drawn in headless \
+            "crowd: {} characters, mean over {frames} frames: per-frame work (the issue's list) {:.2} ms = update {update:.2} ms \
+             (network, decoding — {decode:.2} ms a decoded frame —, interpolation, predicting our own, posing, bone rows) \
+             + bone upload {upload:.2} ms; then draw calls {:.2} ms (all wasm work {ms:.2} ms); {fps:.1} frames/s drawn in headless \
              software WebGL; {b}",
-            b["characters"]
+            b["characters"],
+            update + upload,
+            draw - upload
         );
         screenshot(&c, "crowd").await;
         // A figure to report against the 4 ms target, not a pass/fail bar:

@@ -294,7 +294,7 @@ impl App {
         }
         self.pose();
         let t1 = perf.as_ref().map_or(0.0, |p| p.now());
-        self.submit(w, h);
+        let upload_ms = self.submit(w, h);
         if let Some((x, y)) = pointer.click.take() {
             let (o, d) = self.camera.ray(x, y, w as f32, h as f32);
             if let Some(id) = pick(o, d, &self.list.pickables) {
@@ -310,10 +310,12 @@ impl App {
             smooth(&mut self.status.work_ms, t2 - t0);
             smooth(&mut self.status.update_ms, t1 - t0);
             smooth(&mut self.status.draw_ms, t2 - t1);
+            smooth(&mut self.status.upload_ms, upload_ms);
             let t = &mut self.status.totals;
             t.work_ms += t2 - t0;
             t.update_ms += t1 - t0;
             t.draw_ms += t2 - t1;
+            t.upload_ms += upload_ms;
         }
     }
 
@@ -372,7 +374,8 @@ impl App {
     }
 
     /// Hands the frame to WebGL.
-    fn submit(&mut self, w: i32, h: i32) {
+    /// Returns the bone upload's share, ms.
+    fn submit(&mut self, w: i32, h: i32) -> f64 {
         let vp = self.camera.projection(w as f32 / h.max(1) as f32) * self.camera.view();
         self.gpu.draw(
             w,
@@ -382,7 +385,7 @@ impl App {
             &self.list,
             Some(self.terrain_row),
             &self.models,
-        );
+        )
     }
 
     /// The 2D views (blend graph, cycle graph) of the followed character

@@ -265,7 +265,8 @@ impl Gpu {
     }
 
     /// Draws the terrain and `list` (whose models are `models[item.asset]`)
-    /// from `eye` with `view_projection`, into a `w` × `h` canvas.
+    /// from `eye` with `view_projection`, into a `w` × `h` canvas; returns
+    /// the milliseconds the bone texture upload took.
     pub fn draw(
         &self,
         w: i32,
@@ -275,8 +276,9 @@ impl Gpu {
         list: &DrawList,
         terrain_row: Option<u32>,
         models: &HashMap<u32, Rc<GpuModel>>,
-    ) {
+    ) -> f64 {
         let gl = &self.gl;
+        let perf = web_sys::window().and_then(|w| w.performance());
         gl.viewport(0, 0, w, h);
         gl.clear_color(0.62, 0.72, 0.82, 1.0);
         gl.clear(Gl::COLOR_BUFFER_BIT | Gl::DEPTH_BUFFER_BIT);
@@ -292,6 +294,7 @@ impl Gpu {
         gl.bind_texture(Gl::TEXTURE_2D, Some(&self.bones));
         let rows = list.rows().max(1) as i32;
         let width = (list.width * 4) as i32;
+        let t0 = perf.as_ref().map_or(0.0, |p| p.now());
         if !list.bones.is_empty() {
             // SAFETY: as in `upload`.
             unsafe {
@@ -310,6 +313,7 @@ impl Gpu {
                     );
             }
         }
+        let upload_ms = perf.as_ref().map_or(0.0, |p| p.now() - t0);
         gl.uniform1i(self.u.bones.as_ref(), 1);
         gl.uniform1i(self.u.texture.as_ref(), 0);
         gl.active_texture(Gl::TEXTURE0);
@@ -335,6 +339,7 @@ impl Gpu {
             }
         }
         gl.bind_vertex_array(None);
+        upload_ms
     }
 
     fn draw_mesh(&self, mesh: &GpuMesh, row: u32, texture: Option<&WebGlTexture>) {

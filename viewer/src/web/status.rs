@@ -25,6 +25,8 @@ pub struct Status {
     /// WebGL (bone upload, draw calls).
     pub update_ms: f64,
     pub draw_ms: f64,
+    /// Of `draw_ms`: uploading the bone matrices (the rest is draw calls).
+    pub upload_ms: f64,
     /// Running totals, ms, for averages over any interval (a test reads
     /// them twice): work, update and decoding (per `frames_decoded`).
     pub totals: Totals,
@@ -85,6 +87,7 @@ pub struct Totals {
     pub work_ms: f64,
     pub update_ms: f64,
     pub draw_ms: f64,
+    pub upload_ms: f64,
     pub decode_ms: f64,
     pub frames_decoded: u64,
 }
@@ -127,10 +130,12 @@ impl Status {
         set(&o, "decodeMs", self.decode_ms.into());
         set(&o, "updateMs", self.update_ms.into());
         set(&o, "drawMs", self.draw_ms.into());
+        set(&o, "uploadMs", self.upload_ms.into());
         let t = js_sys::Object::new();
         set(&t, "workMs", self.totals.work_ms.into());
         set(&t, "updateMs", self.totals.update_ms.into());
         set(&t, "drawMs", self.totals.draw_ms.into());
+        set(&t, "uploadMs", self.totals.upload_ms.into());
         set(&t, "decodeMs", self.totals.decode_ms.into());
         set(
             &t,
