@@ -18,7 +18,10 @@
 //! quaternion product and one vector rotation per joint. On the coarse
 //! grid (most of the evaluations) not even the `sin_cos`: the grid's
 //! scales are evenly spaced, so each joint's turn at the next grid scale
-//! is its turn at this one times a fixed step rotation (see [`Grid`]).
+//! is its turn at this one times a fixed step rotation (see [`Grid`]);
+//! and within a grid cell, where the refinement evaluates, a turn is the
+//! cell end's turn times a rotation by less than a sixteenth of a turn,
+//! whose sine and cosine a short polynomial gives (see [`small_turn`]).
 
 use glam::{Quat, Vec3, Vec4};
 
@@ -121,9 +124,8 @@ struct Scale {
 /// has several dips it takes the first solution rather than whichever the
 /// bisection happened on.
 fn search(joints: &[Vec3], wanted: f32, length: f32, bends: &mut [Quat]) -> Scale {
-    let dist = |s: f32, bends: &mut [Quat]| (reach(joints, s, bends, false) - joints[0]).length();
     let mut grid = Grid::new(bends);
-    let far = (grid.reach(joints, bends) - joints[0]).length();
+    let far = (grid.reach(joints, bends, 0.0) - joints[0]).length();
     if wanted >= far {
         return Scale {
             scale: 0.0,
@@ -135,11 +137,12 @@ fn search(joints: &[Vec3], wanted: f32, length: f32, bends: &mut [Quat]) -> Scal
     for k in 1..=SCAN {
         let hi = MAX_BEND_SCALE * k as f32 / SCAN as f32;
         grid.advance();
-        let d_hi = (grid.reach(joints, bends) - joints[0]).length();
+        let d_hi = (grid.reach(joints, bends, 0.0) - joints[0]).length();
         if d_hi <= wanted {
+            grid.settle(bends);
             return Scale {
                 scale: refine(
-                    &mut |s| dist(s, bends),
+                    &mut |s| (grid.reach(joints, bends, s - hi) - joints[0]).length(),
                     wanted,
                     length,
                     (lo, d_lo),
@@ -173,7 +176,7 @@ const GRID_JOINTS: usize = 8;
 /// Over the whole grid (32 steps) the products drift from the directly
 /// computed turns by a few float ulps, which only ever moves which
 /// grid cell a target on a cell boundary is refined in; the refinement
-/// itself evaluates the reach directly.
+/// starts from turns computed directly ([`Grid::settle`]).
 struct Grid {
     /// Scale of the current grid point, as a step count.
     k: usize,
@@ -209,24 +212,69 @@ impl Grid {
         }
     }
 
-    /// Where the tip ends up at the current grid scale (as [`reach`]).
-    #[inline]
-    fn reach(&self, joints: &[Vec3], bends: &[Quat]) -> Vec3 {
+    /// Recomputes the turns at the current grid scale directly, without
+    /// the products' drift: the refinement measures from them, and its
+    /// solution must be where [`reach`] (which the final pose comes from)
+    /// puts the tip.
+    fn settle(&mut self, bends: &[Quat]) {
         let s = MAX_BEND_SCALE * self.k as f32 / SCAN as f32;
+        for (t, &b) in self.turn[1..self.n].iter_mut().zip(&bends[1..]) {
+            let (axis, angle) = unpack_bend(b);
+            *t = Quat::from_axis_angle(axis, angle * (s - 1.0));
+        }
+    }
+
+    /// Where the tip ends up (as [`reach`]) at the current grid scale
+    /// plus `ds`, which is 0 on the grid and within one grid step of it
+    /// for the refinement in a cell.
+    #[inline]
+    fn reach(&self, joints: &[Vec3], bends: &[Quat], ds: f32) -> Vec3 {
         let mut acc = Quat::IDENTITY;
         let mut end = joints[1];
-        for (i, &b) in bends.iter().enumerate().skip(1) {
-            acc *= match self.turn.get(i) {
-                Some(&t) => t,
-                None => {
-                    let (axis, angle) = unpack_bend(b);
-                    Quat::from_axis_angle(axis, angle * (s - 1.0))
-                }
-            };
-            end += acc * (joints[i + 1] - joints[i]);
+        // The grid's joints (all of them, on any leg), with the branch
+        // out of the loop: this is the solver's innermost loop.
+        let segments = joints[1..=bends.len()].windows(2);
+        if ds == 0.0 {
+            for (t, w) in self.turn[1..self.n].iter().zip(segments.clone()) {
+                acc *= *t;
+                end += acc * (w[1] - w[0]);
+            }
+        } else {
+            let turns = self.turn[1..self.n].iter().zip(&bends[1..]);
+            for ((t, &b), w) in turns.zip(segments.clone()) {
+                let (axis, angle) = unpack_bend(b);
+                acc *= *t * small_turn(axis, angle * ds);
+                end += acc * (w[1] - w[0]);
+            }
+        }
+        // Any beyond, directly.
+        let s = MAX_BEND_SCALE * self.k as f32 / SCAN as f32 + ds;
+        for (&b, w) in bends[1..].iter().zip(segments).skip(self.n - 1) {
+            let (axis, angle) = unpack_bend(b);
+            acc *= Quat::from_axis_angle(axis, angle * (s - 1.0));
+            end += acc * (w[1] - w[0]);
         }
         end
     }
+}
+
+/// The rotation about unit `axis` by `angle`, as `Quat::from_axis_angle`
+/// gives it, for the small angles of one grid step (a bend of at most π
+/// times `MAX_BEND_SCALE / SCAN`, an eighth of a half turn): the sine and
+/// cosine of the half angle (at most π/16) by their Taylor series to the
+/// 7th and 8th power, whose remainders (below 1e-11) are far under a
+/// float's rounding. Larger angles (none in a solve) take `sin_cos`.
+#[inline]
+fn small_turn(axis: Vec3, angle: f32) -> Quat {
+    let x = 0.5 * angle;
+    if x.abs() > 0.25 {
+        return Quat::from_axis_angle(axis, angle);
+    }
+    let x2 = x * x;
+    let sin = x * (1.0 - x2 / 6.0 * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0)));
+    let cos = 1.0 - x2 / 2.0 * (1.0 - x2 / 12.0 * (1.0 - x2 / 30.0 * (1.0 - x2 / 56.0)));
+    let v = axis * sin;
+    Quat::from_xyzw(v.x, v.y, v.z, cos)
 }
 
 /// Solves `dist(s) = wanted` for `s` in the cell `lo..=hi`, where
@@ -397,6 +445,20 @@ mod tests {
     }
 
     #[test]
+    fn small_turns_agree_with_from_axis_angle() {
+        let axis = Vec3::new(0.3, -0.8, 0.52).normalize();
+        for k in -40..=40 {
+            let angle = k as f32 * 0.5 / 40.0 * std::f32::consts::PI / 4.0;
+            let (a, b) = (small_turn(axis, angle), Quat::from_axis_angle(axis, angle));
+            assert!(
+                (Vec4::from(a) - Vec4::from(b)).abs().max_element() < 2e-7,
+                "{angle}"
+            );
+        }
+        assert_eq!(small_turn(axis, 2.0), Quat::from_axis_angle(axis, 2.0));
+    }
+
+    #[test]
     fn target_at_the_tip_changes_nothing() {
         let leg = hind_leg();
         let mut r = [Quat::IDENTITY; 3];
@@ -555,6 +617,26 @@ mod tests {
         *state ^= *state >> 17;
         *state ^= *state << 5;
         (*state >> 8) as f32 / (1u32 << 23) as f32 - 1.0
+    }
+
+    #[test]
+    fn chains_longer_than_the_grid_agree_with_the_plain_search() {
+        // Eleven segments zig-zagging down: the joints past GRID_JOINTS
+        // are turned directly.
+        let leg: Vec<Vec3> = (0..12)
+            .map(|i| {
+                let side = if i % 2 == 0 { 0.0 } else { 0.03 };
+                Vec3::new(0.0, 1.0 - 0.08 * i as f32, side)
+            })
+            .collect();
+        for target in [Vec3::new(0.05, 0.25, 0.1), Vec3::new(0.0, 0.4, -0.05)] {
+            let (mut a, mut b) = ([Quat::IDENTITY; 11], [Quat::IDENTITY; 11]);
+            let fast = solve_chain(&leg, target, &mut a);
+            let plain = reference(&leg, target, &mut b);
+            assert_eq!(fast.clamped, plain.clamped, "{target}");
+            assert!((fast.tip - plain.tip).length() < 1e-5, "{target}");
+            assert!((apply(&leg, &a)[11] - target).length() < 1e-4, "{target}");
+        }
     }
 
     #[test]

@@ -7,7 +7,18 @@ use crate::Error;
 
 #[derive(Default)]
 pub struct Compound {
-    parts: Vec<(Aabb, Box<dyn Ground>)>,
+    parts: Vec<Part>,
+}
+
+/// One member and its cached bounds.
+struct Part {
+    bounds: Aabb,
+    /// The bounds are finite, so rays that miss them can be culled.
+    /// Infinite boxes (planes) would make the slab test produce
+    /// inf - inf: those are never culled. Decided once here rather than
+    /// per ray, as every footprint costs several raycasts.
+    finite: bool,
+    ground: Box<dyn Ground>,
 }
 
 impl Compound {
@@ -17,8 +28,12 @@ impl Compound {
 
     /// Adds a ground; its bounds are cached for culling.
     pub fn push(&mut self, ground: impl Ground + 'static) -> &mut Self {
-        let b = ground.bounds();
-        self.parts.push((b, Box::new(ground)));
+        let bounds = ground.bounds();
+        self.parts.push(Part {
+            bounds,
+            finite: bounds.min.is_finite() && bounds.max.is_finite(),
+            ground: Box::new(ground),
+        });
         self
     }
 
@@ -42,16 +57,13 @@ impl Ground for Compound {
         let ray = ray.normalized()?;
         let inv = safe_inverse(ray.dir);
         let mut best: Option<Hit> = None;
-        for (b, g) in &self.parts {
+        for part in &self.parts {
             let limit = best.map_or(ray.max, |h| h.distance);
-            // Infinite boxes (planes) would make the slab test produce
-            // inf - inf; skip culling for them.
-            let finite = b.min.is_finite() && b.max.is_finite();
-            if finite && b.ray_interval(ray.origin, inv, limit).is_none() {
+            if part.finite && part.bounds.ray_interval(ray.origin, inv, limit).is_none() {
                 continue;
             }
             let r = Ray { max: limit, ..ray };
-            if let Some(h) = g.raycast(&r) {
+            if let Some(h) = part.ground.raycast(&r) {
                 if best.is_none_or(|b| h.distance < b.distance) {
                     best = Some(h);
                 }
@@ -63,15 +75,15 @@ impl Ground for Compound {
     fn bounds(&self) -> Aabb {
         self.parts
             .iter()
-            .fold(Aabb::EMPTY, |acc, (b, _)| acc.union(b))
+            .fold(Aabb::EMPTY, |acc, p| acc.union(&p.bounds))
     }
 
     /// Every member's tessellation, in order (a member that has none makes
     /// the whole fail: a drawing with a hole would mislead).
     fn tessellate(&self, region: &Aabb, tolerance: f32) -> Result<Tessellation, Error> {
         let mut out = Tessellation::default();
-        for (_, g) in &self.parts {
-            out.append(g.tessellate(region, tolerance)?)?;
+        for p in &self.parts {
+            out.append(p.ground.tessellate(region, tolerance)?)?;
         }
         Ok(out)
     }

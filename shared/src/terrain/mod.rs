@@ -203,14 +203,11 @@ impl Aabb {
 /// NaN for rays parallel to an axis).
 #[inline]
 pub fn safe_inverse(d: Vec3) -> Vec3 {
-    let f = |x: f32| {
-        if x.abs() < 1e-30 {
-            1.0 / 1e-30f32.copysign(x)
-        } else {
-            1.0 / x
-        }
-    };
-    Vec3::new(f(d.x), f(d.y), f(d.z))
+    // One vector division (every ray of every footprint comes here).
+    let d = glam::Vec3A::from(d);
+    let tiny = glam::Vec3A::splat(1e-30);
+    let d = glam::Vec3A::select(d.abs().cmplt(tiny), tiny.copysign(d), d);
+    (glam::Vec3A::ONE / d).into()
 }
 
 #[cfg(test)]
