@@ -668,6 +668,48 @@ fn two_hundred_streamed_characters_wasm_cost_a_frame() {
     });
 }
 
+/// The viewer's per-frame work for 200 streamed characters, in the page's
+/// own wasm, without a server, a socket or a crowd to draw competing for
+/// the two cores: `window.footfallBench` records 200 wanderers (the
+/// built-ins on the demo ground) as the server streams them, then times
+/// the page's per-frame steps on each recorded frame — decode against the
+/// previous tick, interpolate, predict our own character, pose into bone
+/// rows (viewer/src/replay.rs; natively: `cargo bench -p footfall-viewer`).
+/// The bone texture upload is timed in the live crowd measurement above.
+/// A measurement, reported; the assertions are only that it ran.
+#[test]
+fn the_crowd_per_frame_work_is_measured_in_the_pages_wasm() {
+    let _one = ONE_BROWSER.lock().unwrap_or_else(|e| e.into_inner());
+    let host = static_host(viewer_dist());
+    let driver = Driver::start();
+    let profile = scratch_dir("viewer-bench-profile");
+    runtime().block_on(async {
+        let c = browser_sized(&driver, &profile, (320, 240)).await;
+        c.goto(&format!("{host}/?offline"))
+            .await
+            .expect("load the page");
+        wait_for(&c, "the page to draw", 120, drawing).await;
+        let r = c
+            .execute(
+                "return window.footfallBench(arguments[0], arguments[1], arguments[2]);",
+                vec![json!(200), json!(300), json!(60)],
+            )
+            .await
+            .expect("the benchmark runs");
+        println!(
+            "bench: the page's per-frame work for {} streamed characters in wasm over {} frames: mean {:.2} ms, p50 {:.2}, p95 {:.2}, max {:.2} ({} bone floats a frame); {r}",
+            r["characters"], r["frames"], r["meanMs"].as_f64().unwrap_or(f64::NAN),
+            r["p50Ms"].as_f64().unwrap_or(f64::NAN), r["p95Ms"].as_f64().unwrap_or(f64::NAN),
+            r["maxMs"].as_f64().unwrap_or(f64::NAN), r["boneFloats"]
+        );
+        assert_eq!(r["characters"].as_u64(), Some(201), "{r}");
+        assert_eq!(r["frames"].as_u64(), Some(240), "{r}");
+        let mean = r["meanMs"].as_f64().unwrap_or(f64::NAN);
+        assert!(mean.is_finite() && mean > 0.0, "{r}");
+        c.close().await.expect("close the browser");
+    });
+}
+
 /// World 1's characters as the server lists them.
 fn server_character_list(server: &Server) -> Vec<Value> {
     let v: Value = http()

@@ -26,6 +26,7 @@ pub mod markers;
 pub mod netstats;
 pub mod offline;
 pub mod own;
+pub mod replay;
 pub mod scene;
 pub mod skinning;
 pub mod stream;

@@ -7,6 +7,7 @@
 use crate::{assets::Asset, markers, skinning};
 use footfall::{wire::CharacterFrame, Attachment, Model, ModelSpace, Pose};
 use glam::{Mat4, Vec3};
+use std::collections::HashMap;
 
 /// Floats per matrix in a bone row (column-major mat4 = 4 RGBA texels).
 pub const FLOATS_PER_MATRIX: usize = 16;
@@ -147,6 +148,27 @@ impl DrawList {
             centre: state.root_position + up * leg,
             radius: leg,
         });
+    }
+
+    /// [`DrawList::character`] with the asset's poser from `posers` (made
+    /// on first use); false, drawing nothing, when `state` is not of this
+    /// asset's skeleton.
+    pub fn posed(
+        &mut self,
+        posers: &mut HashMap<u32, Poser>,
+        id: u32,
+        key: u32,
+        asset: &Asset,
+        state: &CharacterFrame,
+    ) -> bool {
+        if state.rotations.len() != asset.model().skeleton.len() {
+            return false;
+        }
+        let poser = posers
+            .entry(key)
+            .or_insert_with(|| Poser::new(asset.model()));
+        self.character(id, key, asset, state, poser);
+        true
     }
 
     /// A footprint slab placed by `m`.

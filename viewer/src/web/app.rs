@@ -332,14 +332,9 @@ impl App {
                 Mode::Online(on) => on.client.asset(*key),
             };
             let Some(asset) = asset else { continue };
-            if state.rotations.len() != asset.model().skeleton.len() {
+            if !self.list.posed(&mut self.posers, *id, *key, asset, state) {
                 continue;
             }
-            let poser = self
-                .posers
-                .entry(*key)
-                .or_insert_with(|| Poser::new(asset.model()));
-            self.list.character(*id, *key, asset, state, poser);
             if self.views.flight {
                 let size = 0.03 * asset.loco.leg_length;
                 self.flight_scratch.clear();
@@ -354,6 +349,9 @@ impl App {
                     if l.phase != footfall::solver::LegPhase::Flight {
                         continue;
                     }
+                    let Some(poser) = self.posers.get(key) else {
+                        continue;
+                    };
                     if let Some(p) = poser.joint(leg.ankle as usize) {
                         let at = state.root_position + state.root_orientation * p;
                         self.list

@@ -20,6 +20,47 @@ use web_sys::{
 /// A press and release closer than this (pixels) is a click, not a drag.
 const CLICK_SLOP: f32 = 4.0;
 
+/// The crowd benchmark (`crate::replay`), in this page's wasm: records
+/// `characters` wanderers for `ticks` ticks (untimed), then times the
+/// page's per-frame work (decode, interpolate, predict our own, pose into
+/// bone rows) on every recorded frame after the first `warmup`. Returns
+/// `{characters, frames, meanMs, p50Ms, p95Ms, maxMs, boneFloats}`.
+#[wasm_bindgen]
+pub fn bench_crowd(characters: u32, ticks: u32, warmup: u32) -> Result<JsValue, JsValue> {
+    let err = |e: footfall::Error| JsValue::from_str(&e.to_string());
+    let perf = web_sys::window()
+        .and_then(|w| w.performance())
+        .ok_or("no performance clock")?;
+    let rec = crate::replay::record(characters as usize, ticks as usize, 7).map_err(err)?;
+    let mut replay = crate::replay::Replay::new(&rec.welcome).map_err(err)?;
+    let mut times = Vec::with_capacity(rec.frames.len());
+    for (i, f) in rec.frames.iter().enumerate() {
+        let t0 = perf.now();
+        replay.frame(f).map_err(err)?;
+        if i >= warmup as usize {
+            times.push(perf.now() - t0);
+        }
+    }
+    if times.is_empty() {
+        return Err("no frames timed: more ticks than warm-up needed".into());
+    }
+    let mean = times.iter().sum::<f64>() / times.len() as f64;
+    times.sort_by(f64::total_cmp);
+    let at = |q: f64| times[((times.len() - 1) as f64 * q).round() as usize];
+    let o = js_sys::Object::new();
+    let set = |k: &str, v: f64| {
+        let _ = js_sys::Reflect::set(&o, &JsValue::from_str(k), &JsValue::from(v));
+    };
+    set("characters", replay.characters() as f64);
+    set("frames", times.len() as f64);
+    set("meanMs", mean);
+    set("p50Ms", at(0.5));
+    set("p95Ms", at(0.95));
+    set("maxMs", at(1.0));
+    set("boneFloats", replay.bone_floats() as f64);
+    Ok(o.into())
+}
+
 #[wasm_bindgen(start)]
 pub fn start() -> Result<(), JsValue> {
     std::panic::set_hook(Box::new(|info| {
