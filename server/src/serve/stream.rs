@@ -42,6 +42,12 @@ pub const CLOSE_POLICY: u16 = 1008;
 /// connection at the protocol level (the soft cap for an error reply is
 /// `wire::MAX_CLIENT_MESSAGE`).
 const MAX_INCOMING: usize = 64 * 1024;
+/// The socket's read buffer. tungstenite zero-fills its whole read buffer
+/// on every read (128 KiB by default): with 50 clients acknowledging 60
+/// frames a second that memset was 7 % of the server's CPU in the load
+/// test. Client messages are at most 4 KiB; a longer one is read in
+/// several chunks.
+const READ_BUFFER: usize = 8 * 1024;
 
 pub async fn stream(
     State(state): State<AppState>,
@@ -60,6 +66,7 @@ pub async fn stream(
     Ok(ws
         .max_message_size(MAX_INCOMING)
         .max_frame_size(MAX_INCOMING)
+        .read_buffer_size(READ_BUFFER)
         .on_upgrade(move |socket| async move {
             metrics.connections.inc();
             Session::new(world, metrics.clone()).run(socket).await;
