@@ -245,6 +245,8 @@ pub mod stream {
         pub bytes: usize,
         /// Send an ack after each frame.
         pub ack: bool,
+        /// The frame [`Client::read_reusing`] decodes into.
+        scratch: DecodedFrame,
     }
 
     /// The layout of a built-in model, checked against the server's.
@@ -299,6 +301,7 @@ pub mod stream {
                 frames: 0,
                 bytes: 0,
                 ack: true,
+                scratch: DecodedFrame::default(),
             };
             match c.read().expect("a first message") {
                 Got::Text => {}
@@ -341,6 +344,44 @@ pub mod stream {
                             });
                         }
                         return Some(Got::Frame(frame));
+                    }
+                    Message::Close(_) => return None,
+                    _ => continue,
+                }
+            }
+        }
+
+        /// [`Client::read`] as a real client reads: each frame decoded into
+        /// the same buffer (no allocation per frame once warm), acknowledged,
+        /// and returned by reference; `Some(None)` for a text message.
+        pub fn read_reusing(&mut self) -> Option<Option<&DecodedFrame>> {
+            loop {
+                let msg = self.socket.read().ok()?;
+                match msg {
+                    Message::Text(t) => {
+                        let m = ServerMessage::parse(t.as_str()).expect("a valid server message");
+                        self.learn(&m);
+                        self.texts.push(m);
+                        return Some(None);
+                    }
+                    Message::Binary(b) => {
+                        let layouts = &self.layouts;
+                        let base = &self.baselines;
+                        wire::decode_into(
+                            &b,
+                            &|m| layouts.get(&m),
+                            &|t, id| base.get(t, id),
+                            &mut self.scratch,
+                        )
+                        .expect("a valid frame");
+                        self.baselines.record(&self.scratch);
+                        self.frames += 1;
+                        self.bytes += b.len();
+                        if self.ack {
+                            let tick = self.scratch.header.tick;
+                            self.send(&ClientMessage::Ack { tick });
+                        }
+                        return Some(Some(&self.scratch));
                     }
                     Message::Close(_) => return None,
                     _ => continue,

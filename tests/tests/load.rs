@@ -1,7 +1,8 @@
 //! Load: 1,000 characters in one world at 60 Hz with 50 stream clients on
 //! loopback, for `FOOTFALL_LOAD_SECONDS` (default 60). Each client
 //! subscribes to the characters around one spot (about fifty of them),
-//! decodes every frame with the library's decoder and acknowledges it.
+//! decodes every frame with the library's decoder into a reused buffer
+//! (as a real client does: no allocation per frame) and acknowledges it.
 //!
 //! Asserted: every client kept receiving to the end (no gap over ten
 //! seconds, and a tenth of the ticks at least: liveness, not a rate), every frame decoded, and the
@@ -16,7 +17,7 @@
 //! `cargo test --release -p footfall-tests --test load -- --ignored --nocapture`
 
 use footfall::wire::ClientMessage;
-use footfall_tests::{cpu_seconds, http, metric, stream::Client, stream::Got, Server};
+use footfall_tests::{cpu_seconds, http, metric, stream::Client, Server};
 use serde_json::json;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -130,16 +131,16 @@ fn a_thousand_characters_fifty_clients() {
             let (mut entries, mut frames, mut bytes) = (0usize, 0usize, 0usize);
             while !stop.load(Ordering::Relaxed) {
                 let before = c.bytes;
-                match c.read() {
-                    Some(Got::Frame(f)) => {
+                match c.read_reusing() {
+                    Some(Some(f)) => {
+                        entries += f.characters.len();
                         let now = Instant::now();
                         worst_gap = worst_gap.max(now - last);
                         last = now;
-                        entries += f.characters.len();
                         frames += 1;
                         bytes += c.bytes - before;
                     }
-                    Some(Got::Text) => {}
+                    Some(None) => {}
                     None => panic!("client {k}: the stream closed"),
                 }
             }
