@@ -857,11 +857,16 @@ fn debug_views_toggle_by_key_and_a_dropped_glb_is_uploaded_plotted_and_spawned()
             .await
             .expect("choose a clip");
         wait_for(&c, "the chosen clip plotted", 20, |s| s["plotClip"] == other).await;
-        // The fox is drawn: the stream brought it and the page loaded it.
-        wait_for(&c, "the fox in the page's world", 60, |s| {
-            s["characters"].as_u64().unwrap_or(0) as usize > before && s["error"].is_null()
+        // The fox is drawn: the stream brought it and the page loaded it,
+        // with its glTF base colour texture (the built-ins have none, so a
+        // textured mesh in the frame is the fox's).
+        let s = wait_for(&c, "the fox drawn with its texture", 60, |s| {
+            s["characters"].as_u64().unwrap_or(0) as usize > before
+                && s["error"].is_null()
+                && s["texturedMeshes"].as_u64().unwrap_or(0) >= 1
         })
         .await;
+        println!("fox drawn: {} textured meshes in the frame", s["texturedMeshes"]);
 
         // A bad drop: random bytes named bad.glb.
         let mut x: u32 = 0x1234_5678;

@@ -294,7 +294,9 @@ impl App {
         }
         self.pose();
         let t1 = perf.as_ref().map_or(0.0, |p| p.now());
-        let upload_ms = self.submit(w, h);
+        let drawn = self.submit(w, h);
+        let upload_ms = drawn.upload_ms;
+        self.status.textured_meshes = drawn.textured;
         if let Some((x, y)) = pointer.click.take() {
             let (o, d) = self.camera.ray(x, y, w as f32, h as f32);
             if let Some(id) = pick(o, d, &self.list.pickables) {
@@ -372,8 +374,7 @@ impl App {
     }
 
     /// Hands the frame to WebGL.
-    /// Returns the bone upload's share, ms.
-    fn submit(&mut self, w: i32, h: i32) -> f64 {
+    fn submit(&mut self, w: i32, h: i32) -> super::gpu::Drawn {
         let vp = self.camera.projection(w as f32 / h.max(1) as f32) * self.camera.view();
         self.gpu.draw(
             w,

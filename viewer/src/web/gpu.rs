@@ -21,6 +21,15 @@ struct GpuMesh {
     image: Option<usize>,
 }
 
+/// What one frame's drawing reports.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Drawn {
+    /// Milliseconds the bone texture upload took.
+    pub upload_ms: f64,
+    /// Meshes drawn with their glTF base colour texture.
+    pub textured: u32,
+}
+
 /// One model's meshes and textures (shared by every character of it).
 pub struct GpuModel {
     meshes: Vec<GpuMesh>,
@@ -265,8 +274,7 @@ impl Gpu {
     }
 
     /// Draws the terrain and `list` (whose models are `models[item.asset]`)
-    /// from `eye` with `view_projection`, into a `w` × `h` canvas; returns
-    /// the milliseconds the bone texture upload took.
+    /// from `eye` with `view_projection`, into a `w` × `h` canvas.
     pub fn draw(
         &self,
         w: i32,
@@ -276,7 +284,7 @@ impl Gpu {
         list: &DrawList,
         terrain_row: Option<u32>,
         models: &HashMap<u32, Rc<GpuModel>>,
-    ) -> f64 {
+    ) -> Drawn {
         let gl = &self.gl;
         let perf = web_sys::window().and_then(|w| w.performance());
         gl.viewport(0, 0, w, h);
@@ -314,6 +322,7 @@ impl Gpu {
             }
         }
         let upload_ms = perf.as_ref().map_or(0.0, |p| p.now() - t0);
+        let mut textured = 0;
         gl.uniform1i(self.u.bones.as_ref(), 1);
         gl.uniform1i(self.u.texture.as_ref(), 0);
         gl.active_texture(Gl::TEXTURE0);
@@ -331,6 +340,7 @@ impl Gpu {
             };
             let textures = model.textures.borrow();
             let tex = mesh.image.and_then(|i| textures.get(&i));
+            textured += u32::from(tex.is_some());
             self.draw_mesh(mesh, item.row, tex);
         }
         for &(kind, row) in &list.markers {
@@ -339,7 +349,10 @@ impl Gpu {
             }
         }
         gl.bind_vertex_array(None);
-        upload_ms
+        Drawn {
+            upload_ms,
+            textured,
+        }
     }
 
     fn draw_mesh(&self, mesh: &GpuMesh, row: u32, texture: Option<&WebGlTexture>) {

@@ -27,6 +27,8 @@ pub struct Status {
     pub draw_ms: f64,
     /// Of `draw_ms`: uploading the bone matrices (the rest is draw calls).
     pub upload_ms: f64,
+    /// Meshes drawn with their glTF base colour texture in the last frame.
+    pub textured_meshes: u32,
     /// Running totals, ms, for averages over any interval (a test reads
     /// them twice): work, update and decoding (per `frames_decoded`).
     pub totals: Totals,
@@ -131,6 +133,7 @@ impl Status {
         set(&o, "updateMs", self.update_ms.into());
         set(&o, "drawMs", self.draw_ms.into());
         set(&o, "uploadMs", self.upload_ms.into());
+        set(&o, "texturedMeshes", self.textured_meshes.into());
         let t = js_sys::Object::new();
         set(&t, "workMs", self.totals.work_ms.into());
         set(&t, "updateMs", self.totals.update_ms.into());
