@@ -20,7 +20,9 @@ use crate::{
     footstep::{ground_footprint, predict_footprint, Grounding, GroundingParams, Motion},
     ik::{cap_displacement, hip_lowering, solve_chain, solve_two_bone, Reach, TwoBone},
     math::{cyclic, cyclic_forward},
-    step_path::{clearance, flight_point, sample_trajectory, FlightEnds, FootInFlight},
+    step_path::{
+        bounded_reach, clearance, flight_point, sample_trajectory, FlightEnds, FootInFlight,
+    },
     terrain::{Ground, Ray},
 };
 use glam::{Affine3A, Quat, Vec3};
@@ -487,12 +489,22 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
                     to: view.next.heel,
                     to_normal: view.next.normal,
                 };
-                let on_path = flight_point(&ends, up, trajectory(loco, &ch.weights, l, t_shape), s);
-                // Raise it where the ground under and ahead of the foot
-                // is higher than the path (SPEC 4.3's "better").
                 let along = view.next.heel - view.previous.heel;
                 let flat = |v: Vec3| v - up * v.dot(up);
                 let foot = orientation * b.foot;
+                let mut shape = trajectory(loco, &ch.weights, l, t_shape);
+                shape.z = bounded_reach(
+                    ground,
+                    &ends,
+                    flat(foot),
+                    up,
+                    shape.z,
+                    gp.edge_tolerance * b.foot.length().max(1e-3),
+                    gp.max_step_height,
+                );
+                let on_path = flight_point(&ends, up, shape, s);
+                // Raise it where the ground under and ahead of the foot
+                // is higher than the path (SPEC 4.3's "better").
                 let ahead = flat(along).normalize_or(flat(foot).normalize_or_zero());
                 let probe = FootInFlight {
                     base: on_path,
@@ -941,8 +953,8 @@ fn carrier(sk: &crate::Skeleton, chain: &[u16], j: u16) -> Option<usize> {
 /// The step path leg `leg` is on this tick, for drawing: `out.len()`
 /// points from the footprint it left to the one it is heading for, with
 /// the animator's step shape and the obstacle arc (SPEC 4.3; the terrain
-/// probe that can raise the foot further is applied per tick and not
-/// shown here). Returns false, writing nothing, when the leg is not in
+/// probes that can raise the foot further, or hold a paw's reach past its
+/// footprint short of a riser, are applied per tick and not shown here). Returns false, writing nothing, when the leg is not in
 /// flight or `leg` is out of range.
 pub fn flight_path(loco: &Locomotion, ch: &Character, leg: usize, out: &mut [Vec3]) -> bool {
     let Some(view) = ch.legs.get(leg) else {

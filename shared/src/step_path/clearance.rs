@@ -9,6 +9,7 @@
 //! away (a 45° approach), so the foot rises before it reaches a face
 //! instead of at it.
 
+use super::arc::FlightEnds;
 use crate::terrain::{Ground, Ray};
 use glam::Vec3;
 
@@ -32,6 +33,45 @@ pub struct FootInFlight {
     /// it out as the foot comes in to land, where it stops short of what
     /// lies ahead and must meet its footprint exactly.
     pub look_ahead: f32,
+}
+
+/// The step shape's forward fraction `f` (0 at the footprint the foot
+/// left, 1 at the one it lands on), with the animator's flourish past
+/// either end — a paw that reaches beyond its landing spot before settling
+/// back, or starts behind its liftoff spot — kept only where the ground
+/// there continues that footprint's surface. Where it does not (a riser
+/// just beyond a toe planted short of it, the one behind a heel that left
+/// a stair's back edge) the flourish would put the foot into the step, so
+/// `f` is held at the footprint. `foot` is heel → toe along the ground;
+/// `tol` how far off the footprint's plane still counts as the same
+/// surface; `reach` bounds the probes (the max step height).
+pub fn bounded_reach(
+    ground: &dyn Ground,
+    ends: &FlightEnds,
+    foot: Vec3,
+    up: Vec3,
+    f: f32,
+    tol: f32,
+    reach: f32,
+) -> f32 {
+    if (0.0..=1.0).contains(&f) || !f.is_finite() || reach <= 0.0 {
+        return f;
+    }
+    let (end, normal) = if f > 1.0 {
+        (ends.to, ends.to_normal)
+    } else {
+        (ends.from, ends.from_normal)
+    };
+    let heel = ends.from.lerp(ends.to, f);
+    for p in [heel, heel + foot] {
+        let ray = Ray::new(p + up * reach, -up, 2.0 * reach);
+        if let Some(hit) = ground.raycast(&ray) {
+            if (hit.point - end).dot(normal) > tol {
+                return f.clamp(0.0, 1.0);
+            }
+        }
+    }
+    f
 }
 
 /// Fractions of the foot length at which the ground is probed, from the
@@ -98,6 +138,55 @@ mod tests {
             min_reach_ahead: 0.0,
             look_ahead: 1.0,
         }
+    }
+
+    #[test]
+    fn a_paw_reaching_past_its_landing_spot_stops_short_of_a_riser() {
+        // Step 1 is a block over z in 0..0.35 with its top at 0.2; the
+        // foot lands on the floor just short of it (heel 0.25 before, toe
+        // 0.02 before), coming from further back.
+        let g = shapes::stairs(0.2, 0.35, 3, 2.0).unwrap();
+        let foot = Vec3::new(0.0, 0.0, 0.23);
+        let ends = FlightEnds {
+            from: Vec3::new(0.0, 0.0, -0.6),
+            from_normal: Vec3::Y,
+            to: Vec3::new(0.0, 0.0, -0.25),
+            to_normal: Vec3::Y,
+        };
+        let f = |x| bounded_reach(&g, &ends, foot, Vec3::Y, x, 0.02, 1.0);
+        // Inside the step: as the animator made it.
+        assert_eq!(f(0.4), 0.4);
+        // 1.2 would put the toe 0.05 into the riser: held at the footprint.
+        assert_eq!(f(1.2), 1.0);
+        // 1.02 keeps the toe just short of it: the flourish stays.
+        assert_eq!(f(1.02), 1.02);
+        // Behind the liftoff spot on open floor: kept.
+        assert_eq!(f(-0.1), -0.1);
+        // On one slope the flourish runs on along the same surface.
+        let ramp = shapes::slope(20.0, 2.0, 4.0).unwrap();
+        let t = 20f32.to_radians().tan();
+        let n = Vec3::new(0.0, 1.0, -t).normalize();
+        let on = |z: f32| Vec3::new(0.0, z * t, z);
+        let up_ramp = FlightEnds {
+            from: on(0.5),
+            from_normal: n,
+            to: on(1.0),
+            to_normal: n,
+        };
+        assert_eq!(
+            bounded_reach(
+                &ramp,
+                &up_ramp,
+                Vec3::new(0.0, 0.23 * t, 0.23),
+                Vec3::Y,
+                1.2,
+                0.02,
+                1.0
+            ),
+            1.2
+        );
+        // Nothing to ask of a bad fraction.
+        assert!(f(f32::NAN).is_nan());
     }
 
     #[test]

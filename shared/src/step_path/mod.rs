@@ -5,4 +5,4 @@ pub mod arc;
 pub mod clearance;
 
 pub use arc::{flight_point, obstacle_lift, sample_trajectory, FlightEnds};
-pub use clearance::{clearance, FootInFlight};
+pub use clearance::{bounded_reach, clearance, FootInFlight};
