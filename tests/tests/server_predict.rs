@@ -179,6 +179,36 @@ fn the_server_lands_where_the_client_predicted_and_refuses_bad_moves() {
         }
         other => panic!("expected a refusal, got {other:?}"),
     }
+    // A claim resumes the numbering further on (as after moves lost with
+    // an old socket): the next move is applied and echoed under its number.
+    c.send(&ClientMessage::Moves {
+        character: id,
+        token: token.clone(),
+        seq: 1000,
+        moves: vec![],
+    });
+    c.send(&ClientMessage::Moves {
+        character: id,
+        token: token.clone(),
+        seq: 1000,
+        moves: vec![[0.0, 0.0, 0.0, 0.5]],
+    });
+    let mut resumed = false;
+    for _ in 0..600 {
+        if let Some(Got::Text) = c.read() {
+            match c.texts.last() {
+                Some(ServerMessage::Moved { seq: 1000, .. }) => {
+                    resumed = true;
+                    break;
+                }
+                Some(ServerMessage::Error { code, message }) => {
+                    panic!("the resumed move was refused: {code}: {message}")
+                }
+                _ => {}
+            }
+        }
+    }
+    assert!(resumed, "no echo of move 1000");
     // A stranger's token is refused before anything is queued.
     let mut stranger = Client::connect(&s.url, world);
     stranger.send(&ClientMessage::Moves {

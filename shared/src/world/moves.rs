@@ -69,8 +69,9 @@ pub fn apply(
 pub struct MoveQueue {
     /// The number the next move must have.
     expected: u64,
-    waiting: VecDeque<PlayerInput>,
-    /// The last move applied (0: none yet).
+    /// With their numbers.
+    waiting: VecDeque<(u64, PlayerInput)>,
+    /// The number of the last move applied (0: none yet).
     applied: u64,
     credit: u32,
     /// Ticks since a move was applied.
@@ -106,8 +107,11 @@ impl MoveQueue {
     /// Queues `moves` numbered from `first`. Moves already received (a
     /// client resending after a reconnect) are skipped; a gap, too many at
     /// once or an overfull queue is refused with nothing queued. Returns
-    /// how many were new. An empty list is valid (it claims the character
-    /// so its moves are echoed).
+    /// how many were new. An empty list claims the character (its moves
+    /// are echoed from then on) and says "my next move is `first`": a
+    /// client back on a new socket after moves were lost on the old one
+    /// resumes numbering there (the lost moves are simply not applied; the
+    /// echo tells the client where the character is).
     pub fn push(&mut self, first: u64, moves: &[PlayerInput]) -> Result<usize, Error> {
         if moves.len() > MAX_PER_MESSAGE {
             return Err(Error::invalid(format!(
@@ -117,6 +121,11 @@ impl MoveQueue {
         }
         if first == 0 {
             return Err(Error::invalid("moves are numbered from 1"));
+        }
+        if moves.is_empty() {
+            self.expected = self.expected.max(first);
+            self.claimed = true;
+            return Ok(0);
         }
         if first > self.expected {
             return Err(Error::invalid(format!(
@@ -132,7 +141,9 @@ impl MoveQueue {
                 self.waiting.len()
             )));
         }
-        self.waiting.extend(new.iter().copied());
+        let start = self.expected;
+        self.waiting
+            .extend(new.iter().enumerate().map(|(i, m)| (start + i as u64, *m)));
         self.expected += new.len() as u64;
         self.claimed = true;
         Ok(new.len())
@@ -179,9 +190,9 @@ impl MoveQueue {
 
     /// The next move to apply (after [`MoveQueue::due`] said so).
     pub fn pop(&mut self) -> Option<PlayerInput> {
-        let m = self.waiting.pop_front()?;
+        let (seq, m) = self.waiting.pop_front()?;
         self.credit = self.credit.saturating_sub(1);
-        self.applied += 1;
+        self.applied = seq;
         Some(m)
     }
 }
@@ -220,6 +231,11 @@ mod tests {
         // 2 and 3: 2 is a resend.
         assert_eq!(q.push(2, &[mv(2.0), mv(3.0)]).unwrap(), 1);
         assert!(q.push(5, &[mv(5.0)]).is_err(), "4 is missing");
+        // A claim resumes the numbering where the client is (moves 4..9
+        // were lost with an old socket); an older claim changes nothing.
+        assert_eq!(q.push(10, &[]).unwrap(), 0);
+        assert_eq!(q.push(2, &[]).unwrap(), 0);
+        assert_eq!(q.push(10, &[mv(10.0)]).unwrap(), 1);
         assert!(q.push(0, &[mv(0.0)]).is_err());
         assert!(q.push(4, &[mv(0.0); MAX_PER_MESSAGE + 1]).is_err());
         assert_eq!(q.due(), Due::Client(1));
@@ -228,6 +244,8 @@ mod tests {
         run(&mut q);
         run(&mut q);
         assert_eq!(q.applied(), 3);
+        assert_eq!(q.due(), Due::Client(1));
+        assert_eq!(q.pop(), Some(mv(10.0)));
         assert_eq!(q.due(), Due::Client(0));
     }
 
@@ -279,7 +297,9 @@ mod tests {
             for _ in 0..next(3) {
                 let expected = q.expected;
                 let first = (expected as i64 + next(40) as i64 - 30).max(0) as u64;
-                let len = next(MAX_PER_MESSAGE as u64 + 4) as usize;
+                // Non-empty: an empty list is a claim, which may resume
+                // the numbering further on (its own test above).
+                let len = 1 + next(MAX_PER_MESSAGE as u64 + 3) as usize;
                 let from = (first.max(1) - 1) as usize;
                 let moves = &client[from.min(client.len())..(from + len).min(client.len())];
                 let r = q.push(first, moves);
