@@ -231,19 +231,11 @@ fn xyz(v: &Value) -> [f64; 3] {
 
 /// Character `id`'s position in world 1 as the server has it.
 fn server_position(server: &Server, id: u64) -> [f64; 3] {
-    let v: Value = http()
-        .get(format!("{}/api/v1/worlds/1", server.url))
-        .call()
-        .expect("GET /api/v1/worlds/1")
-        .body_mut()
-        .read_json()
-        .expect("JSON");
-    let c = v["character_list"]
-        .as_array()
-        .expect("a character list")
+    let list = server_character_list(server);
+    let c = list
         .iter()
         .find(|c| c["id"].as_u64() == Some(id))
-        .unwrap_or_else(|| panic!("character {id} is not in world 1: {v}"));
+        .unwrap_or_else(|| panic!("character {id} is not in world 1: {list:?}"));
     assert_eq!(c["controller"], "player");
     xyz(&c["position"])
 }
