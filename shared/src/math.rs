@@ -13,6 +13,19 @@ pub fn cyclic(t: f32) -> f32 {
     }
 }
 
+/// The two samples either side of cycle time `t` in a loop of `n`
+/// samples (sample `i` at `i / n`) and the fraction between them; `None`
+/// for an empty loop or a non-finite time.
+#[inline]
+pub fn cyclic_samples(n: usize, t: f32) -> Option<(usize, usize, f32)> {
+    if n == 0 || !t.is_finite() {
+        return None;
+    }
+    let x = cyclic(t) * n as f32;
+    let i = (x.floor() as usize).min(n - 1);
+    Some((i, (i + 1) % n, x - i as f32))
+}
+
 /// How far forward (in cycle time, `[0, 1)`) `to` lies from `from`.
 #[inline]
 pub fn cyclic_forward(from: f32, to: f32) -> f32 {

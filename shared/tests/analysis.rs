@@ -240,3 +240,28 @@ fn step_shape_runs_from_zero_to_one_in_flight() {
         assert!(mid.y > 0.02 && mid.z > 0.2 && mid.z < 0.8, "{mid:?}");
     }
 }
+
+#[test]
+fn steady_built_in_cycles_need_almost_no_surge() {
+    // The built-in gaits move each planted foot back at exactly the
+    // ground speed: the body's surge (analysis::surge) has nothing to
+    // carry beyond sampling noise.
+    for name in demo::NAMES {
+        let d = demo::build(name, &DemoOptions::default()).unwrap();
+        let rig = truth_rig(&d);
+        let leg = footfall::solver::Locomotion::analyse(
+            std::sync::Arc::new(d.model.clone()),
+            rig.clone(),
+            &Default::default(),
+        )
+        .unwrap()
+        .leg_length;
+        for truth in d.gaits.iter().filter(|g| g.kind == GaitKind::Cycle) {
+            let clip = d.model.clip(&truth.clip).unwrap();
+            let a = analysis::analyse(&d.model, clip, &rig, &AnalysisOptions::default()).unwrap();
+            let largest = a.surge.iter().map(|v| v.length()).fold(0.0, f32::max);
+            println!("{name} {}: surge {:.5} legs", truth.clip, largest / leg);
+            assert!(largest < 0.002 * leg, "{name} {}: {largest}", truth.clip);
+        }
+    }
+}

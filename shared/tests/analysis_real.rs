@@ -186,3 +186,76 @@ fn robot_walking_and_running() {
         assert!(a.reason.is_some(), "{c} says why");
     }
 }
+
+/// Each leg's RMS departure (× leg length) of its base from steady motion
+/// with the ground over its full contact (land → lift), with the body's
+/// surge added `sign` times (0: as analysed, -1: as the clip has it).
+fn planted_unsteadiness(a: &ClipAnalysis, sign: f32, leg_length: f32) -> Vec<f32> {
+    let n = a.samples;
+    let g = -a.cycle_direction * a.cycle_distance_m / n as f32;
+    a.legs
+        .iter()
+        .zip(&a.curves)
+        .map(|(l, c)| {
+            let st = (l.stance_time * n as f32).round() as isize;
+            let first = ((l.land_time - 1.0) * n as f32).ceil() as isize;
+            let last = (l.lift_time * n as f32).floor() as isize;
+            let r: Vec<Vec3> = (first..=last)
+                .map(|j| {
+                    let i = (st + j).rem_euclid(n as isize) as usize;
+                    let p = c.base[i] + a.surge.get(i).copied().unwrap_or(Vec3::ZERO) * sign;
+                    Vec3::new(p.x, 0.0, p.z) - g * j as f32
+                })
+                .collect();
+            let mean = r.iter().sum::<Vec3>() / r.len() as f32;
+            (r.iter().map(|v| (*v - mean).length_squared()).sum::<f32>() / r.len() as f32).sqrt()
+                / leg_length
+        })
+        .collect()
+}
+
+#[test]
+fn the_bodys_surge_steadies_every_planted_foot() {
+    // Both files' cycles have feet that slide back unevenly while planted
+    // (RobotExpressive's Walking: its left foot at 0.15–1.4 times the
+    // ground speed). The surge carries the body so they move steadily.
+    for (file, clips) in [
+        ("Fox.glb", ["Walk", "Run"]),
+        ("RobotExpressive.glb", ["Walking", "Running"]),
+    ] {
+        let (m, rig) = load(file);
+        let loco = footfall::solver::Locomotion::analyse(
+            std::sync::Arc::new(m.clone()),
+            rig.clone(),
+            &Default::default(),
+        )
+        .unwrap();
+        for clip in clips {
+            let a = analyse(&m, &rig, clip);
+            assert_eq!(a.surge.len(), a.samples, "{file} {clip}");
+            let largest = a.surge.iter().map(|v| v.length()).fold(0.0, f32::max);
+            assert!(largest > 0.01 * loco.leg_length, "{file} {clip}: {largest}");
+            assert!(
+                largest <= 0.25 * loco.leg_length + 1e-4,
+                "{file} {clip}: {largest}"
+            );
+            let mean = a.surge.iter().sum::<Vec3>() / a.samples as f32;
+            assert!(
+                mean.length() < 1e-4 * loco.leg_length,
+                "{file} {clip}: {mean}"
+            );
+            assert!(a.surge.iter().all(|v| v.y == 0.0 && v.is_finite()));
+            let before = planted_unsteadiness(&a, -1.0, loco.leg_length);
+            let after = planted_unsteadiness(&a, 0.0, loco.leg_length);
+            for (i, (b, f)) in before.iter().zip(&after).enumerate() {
+                // Every leg steadier; the worst by at least a third.
+                assert!(f < b, "{file} {clip} leg {i}: {b} -> {f}");
+            }
+            let worst = |v: &[f32]| v.iter().copied().fold(0.0, f32::max);
+            assert!(
+                worst(&after) < 0.67 * worst(&before),
+                "{file} {clip}: {before:?} -> {after:?}"
+            );
+        }
+    }
+}

@@ -7,7 +7,7 @@ use super::{
     cycle, footbase,
     keytimes::{self, KeyTimeError},
     sampling::Samples,
-    stance, AnalysisOptions, ClipAnalysis, ClipKind, LegCycle,
+    stance, surge, AnalysisOptions, ClipAnalysis, ClipKind, LegCycle,
 };
 use crate::{math::flat, Clip, Rig};
 use glam::Vec3;
@@ -33,11 +33,69 @@ struct LegWork {
     base_travel: f32,
 }
 
+/// The largest body surge (× leg length) a clip is given; a clip asking
+/// for more is carried this far (scaled down as a whole).
+const MAX_SURGE: f32 = 0.25;
+
 pub fn analyse_samples(
     clip: &Clip,
     rig: &Rig,
     samples: &Samples,
     options: &AnalysisOptions,
+) -> ClipAnalysis {
+    let mut stances = Vec::new();
+    let first = analyse_once(clip, rig, samples, options, &mut stances);
+    if first.kind != ClipKind::Cycle {
+        return first;
+    }
+    // The body's surge (see `surge`), measured on this analysis.
+    let n = samples.n;
+    let ground = -first.cycle_direction * first.cycle_distance_m / n as f32;
+    let smooth = (samples.samples_per_key.round() as usize).max(n / 100);
+    let mut offset = surge::surge(&first.curves, &stances, ground, smooth);
+    let largest = offset.iter().map(|v| v.length()).fold(0.0f32, f32::max);
+    // (NaN from a degenerate clip counts as no surge.)
+    if largest.is_nan() || largest <= 1e-4 * samples.leg_length {
+        return first;
+    }
+    let cap = MAX_SURGE * samples.leg_length;
+    if largest > cap {
+        offset.iter_mut().for_each(|v| *v *= cap / largest);
+    }
+    // The timing stays as the clip's own feet gave it (key times, stance
+    // samples, cycle distance and direction); what the feet do relative
+    // to the body is re-read from the carried markers.
+    let mut out = first;
+    for (i, o) in offset.iter().enumerate() {
+        for c in &mut out.curves {
+            c.heel[i] += *o;
+            c.toe[i] += *o;
+            c.base[i] += *o;
+        }
+    }
+    for ((l, c), st) in out.legs.iter_mut().zip(&out.curves).zip(&stances) {
+        l.stance_position = flat(c.base[st.sample]) + Vec3::Y * rig.ground_height;
+        l.slide = cycle::slide(&c.base, st.sample, l.liftoff_time, l.strike_time).0;
+        l.trajectory = cycle::trajectory(
+            &c.base,
+            st.sample,
+            flat(l.stance_position),
+            out.cycle_direction,
+            out.cycle_distance_m,
+        );
+    }
+    out.surge = offset;
+    out
+}
+
+/// One pass of the per-leg steps and the decision; where every leg
+/// steps, each leg's stance sample and key times go in `stances`.
+fn analyse_once(
+    clip: &Clip,
+    rig: &Rig,
+    samples: &Samples,
+    options: &AnalysisOptions,
+    stances: &mut Vec<surge::Stance>,
 ) -> ClipAnalysis {
     let n = samples.n;
     let mut curves = samples.legs.clone();
@@ -97,6 +155,7 @@ pub fn analyse_samples(
         reversed: false,
         legs: Vec::new(),
         curves,
+        surge: Vec::new(),
     };
     let other = |mut out: ClipAnalysis, reason: String| {
         out.kind = ClipKind::Other;
@@ -158,8 +217,13 @@ pub fn analyse_samples(
 
     // Every leg steps: measure the cycle.
     let mut legs = Vec::with_capacity(work.len());
+    stances.clear();
     for (w, c) in work.iter().zip(&out.curves) {
         let k = w.times.clone().expect("checked above");
+        stances.push(surge::Stance {
+            sample: w.stance,
+            times: k,
+        });
         let (slide, _, _) = cycle::slide(&c.base, w.stance, k.liftoff, k.strike);
         let (distance, direction) =
             cycle::ground_motion(&c.base, w.stance, k.linear_start, k.linear_end);

@@ -157,6 +157,10 @@ pub fn reversed(a: &ClipAnalysis) -> ClipAnalysis {
         reversed: !a.reversed,
         legs,
         curves,
+        surge: {
+            let n = a.surge.len();
+            (0..n).map(|i| a.surge[(n - i) % n]).collect()
+        },
         reason: a.reason.clone(),
         ..a.clone()
     }

@@ -20,6 +20,7 @@ pub mod plot;
 pub mod report;
 pub mod sampling;
 pub mod stance;
+pub mod surge;
 
 use crate::{Clip, Error, Model, Rig};
 use glam::Vec3;
@@ -132,8 +133,14 @@ pub struct ClipAnalysis {
     /// True when this analysis is of the clip played backwards (2.11).
     pub reversed: bool,
     pub legs: Vec<LegCycle>,
-    /// Marker curves for plots and debug views, `[leg][sample]`.
+    /// Marker curves for plots and debug views, `[leg][sample]` (carried
+    /// by `surge`).
     pub curves: Vec<sampling::LegCurves>,
+    /// The body's offset per sample (character space, horizontal) that
+    /// keeps the planted feet moving steadily ([`surge`]); empty when the
+    /// clip needs none. The solver adds it to the pose's root.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub surge: Vec<Vec3>,
 }
 
 impl ClipAnalysis {

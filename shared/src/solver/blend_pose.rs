@@ -34,12 +34,15 @@ const MIN_WEIGHT: f32 = 1e-4;
 
 /// Writes the blend of every motion into `out`: cycles at shared
 /// normalised time `phase` (each at its own offset; backwards copies
-/// mirrored), the grounded pose at `idle_time` seconds.
+/// mirrored), the grounded pose at `idle_time` seconds. With `surge`,
+/// the root joints carry the cycles' blended body surge
+/// ([`crate::analysis::surge`]); without, the clips are as authored.
 pub fn blend(
     loco: &Locomotion,
     weights: &[f32],
     phase: f32,
     idle_time: f32,
+    surge: bool,
     s: &mut BlendScratch,
     out: &mut Pose,
 ) {
@@ -48,13 +51,19 @@ pub fn blend(
     s.trans.iter_mut().for_each(|v| *v = Vec3::ZERO);
     s.scale.iter_mut().for_each(|v| *v = Vec3::ZERO);
     let mut total = 0.0;
-    for (m, &w) in loco.motions.motions().iter().zip(weights) {
+    let mut offset = Vec3::ZERO;
+    for ((m, &w), played) in loco.motions.motions().iter().zip(weights).zip(&loco.played) {
         if w.is_nan() || w <= MIN_WEIGHT {
             continue;
         }
         let clip = &loco.model.clips[m.clip];
         let t = if m.kind == ClipKind::Cycle {
             let u = cyclic(phase + m.phase_offset);
+            if surge {
+                // The played analysis is indexed by played time (its
+                // surge reversed with it for a backwards copy).
+                offset += crate::analysis::surge::at(&played.surge, u) * w;
+            }
             let u = if m.reversed { cyclic(1.0 - u) } else { u };
             u * clip.duration()
         } else {
@@ -80,6 +89,15 @@ pub fn blend(
         x.rotation = Quat::from_vec4(s.rot[i]).normalize();
         if !x.rotation.is_finite() {
             x.rotation = Quat::IDENTITY;
+        }
+    }
+    // Root joints' locals are in character space: the whole body moves.
+    let offset = offset / total;
+    if offset != Vec3::ZERO && offset.is_finite() {
+        for (x, j) in out.locals_mut().iter_mut().zip(sk.joints()) {
+            if j.parent.is_none() {
+                x.translation += offset;
+            }
         }
     }
 }

@@ -246,12 +246,13 @@ fn cap_cadence(duration: &mut f32, most: f32, speed: f32, floor: f32) {
 
 /// Step 3: every weighted clip sampled and blended at the clock, into the
 /// animated pose and its model space.
-fn animated_pose(loco: &Locomotion, ch: &mut Character) {
+fn animated_pose(loco: &Locomotion, ch: &mut Character, surge: bool) {
     blend(
         loco,
         &ch.weights,
         ch.phase,
         ch.idle_time,
+        surge,
         &mut ch.scratch,
         &mut ch.animated,
     );
@@ -270,7 +271,8 @@ pub fn animate(loco: &Locomotion, ch: &mut Character, input: &Input) {
     weights_and_duration(loco, ch, &f);
     ch.phase = cyclic(ch.phase + f.dt / ch.cycle_duration);
     ch.idle_time += f.dt;
-    animated_pose(loco, ch);
+    // As authored: the raw clips, without the body's surge.
+    animated_pose(loco, ch, false);
     for l in 0..loco.rig.legs.len() {
         let b = leg_blend(loco, &ch.weights, l);
         let stance = loco.motions.leg_stance_time(&ch.weights, l).unwrap_or(0.0);
@@ -334,7 +336,7 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
     ch.idle_time += dt;
 
     // 3. Animated pose.
-    animated_pose(loco, ch);
+    animated_pose(loco, ch, true);
     let sk = &loco.model.skeleton;
     // The clips' ground (the rig's ground height in model space) goes on
     // the terrain: the model's origin sits that much above the root.

@@ -25,15 +25,11 @@ pub struct FlightEnds {
 /// stance), linearly interpolated between samples, cyclic. An empty shape
 /// gives the origin.
 pub fn sample_trajectory(shape: &[Vec3], t: f32) -> Vec3 {
-    let n = shape.len();
-    if n == 0 || !t.is_finite() {
+    let Some((i, j, u)) = crate::math::cyclic_samples(shape.len(), t) else {
         return Vec3::ZERO;
-    }
-    let x = crate::math::cyclic(t) * n as f32;
-    let i = (x.floor() as usize).min(n - 1);
-    let u = x - i as f32;
+    };
     let a = shape[i];
-    let b = shape[(i + 1) % n];
+    let b = shape[j];
     // The shape's z runs 0 → 1 over the flight and then repeats at 1 until
     // the next stance, where it wraps to 0: never interpolate across that
     // wrap.

@@ -1,0 +1,278 @@
+//! The body's surge: a periodic horizontal offset of the whole body over
+//! the cycle that keeps the animator's planted feet moving with the
+//! ground at one steady speed.
+//!
+//! The method (SPEC §2) reads a cycle as feet that slide back under an
+//! in-place body at the ground's speed while planted, and the run-time
+//! solver moves the root at a steady velocity. Hand animation and motion
+//! capture rarely do that exactly: a real walker's body speeds up and
+//! slows down within each stride, so in an in-place clip the planted
+//! foot slides back fast in one part of its stance and slowly in
+//! another. RobotExpressive's Walking is an example: its planted foot
+//! moves back at anything from a seventh of the ground speed to 1.4
+//! times it. Played at a steady speed such a clip skates, and
+//! grounding it means IK pulling the leg a long way from the animator's
+//! pose (and, where the clip's leg is straight, lowering the hips).
+//!
+//! Moving the body instead keeps the pose: at each sample, the offset
+//! that would make every planted foot's base move at exactly the ground
+//! velocity, averaged over the feet that are down (weighted by how firmly
+//! each is down, so the offset is continuous as feet come and go), joined
+//! by straight lines across flights (a body in the air moves at a steady
+//! speed), smoothed over the clip's key spacing and centred on zero. The
+//! analysis then runs again on the markers carried by the offset, and the
+//! solver adds the blended offset to the pose's root (`solver::blend`).
+//! Where the feet disagree (both down, sliding at different speeds) the
+//! average leaves the rest to the IK, as before. Clips whose feet already
+//! move steadily (the built-in characters) get an offset of ~0.
+
+use super::{keytimes::KeyTimes, sampling::LegCurves};
+use crate::math::flat;
+use glam::Vec3;
+
+/// One leg's stance in a cycle, as the key times found it.
+#[derive(Clone, Copy, Debug)]
+pub struct Stance {
+    /// Sample of the leg's stance time.
+    pub sample: usize,
+    pub times: KeyTimes,
+}
+
+/// Shortest ramp of a foot's weight in and out of its contact, cycle
+/// fraction, so the offset does not jump where a foot strikes flat.
+const MIN_RAMP: f32 = 0.05;
+
+/// The offset per sample (character space, horizontal; `n` samples, mean
+/// zero), for curves whose bases are filled in. `ground` is the ground's
+/// motion under a planted foot per sample (the negated cycle velocity per
+/// sample). `smooth` is the smoothing radius in samples. Empty when no
+/// foot is ever down.
+pub fn surge(curves: &[LegCurves], stances: &[Stance], ground: Vec3, smooth: usize) -> Vec<Vec3> {
+    let n = curves.first().map_or(0, |c| c.base.len());
+    if n == 0 || curves.len() != stances.len() || !ground.is_finite() {
+        return Vec::new();
+    }
+    let ground = flat(ground);
+    let mut sum = vec![Vec3::ZERO; n];
+    let mut weight = vec![0.0f32; n];
+    let mut need = Vec::with_capacity(n);
+    for (c, st) in curves.iter().zip(stances) {
+        let k = &st.times;
+        // The contact from strike (before stance) to liftoff (after), in
+        // samples from stance; full weight from land to lift.
+        let start = k.strike - 1.0;
+        let end = k.liftoff;
+        if end <= start {
+            continue;
+        }
+        let ramp_in = (k.land - k.strike).max(MIN_RAMP).min(0.5 * (end - start));
+        let ramp_out = (k.liftoff - k.lift).max(MIN_RAMP).min(0.5 * (end - start));
+        let first = (start * n as f32).ceil() as isize;
+        let last = (end * n as f32).floor() as isize;
+        let at = |j: isize| (st.sample as isize + j).rem_euclid(n as isize) as usize;
+        let anchor = flat(c.base[st.sample]);
+        // The offset this foot asks for at each of its samples: where a
+        // foot moving with the ground would be, minus where it is.
+        need.clear();
+        let (mut mean, mut total) = (Vec3::ZERO, 0.0f32);
+        for j in first..=last {
+            let t = j as f32 / n as f32;
+            let w = smoothstep(0.0, ramp_in, t - start) * smoothstep(0.0, ramp_out, end - t);
+            let r = anchor + ground * j as f32 - flat(c.base[at(j)]);
+            need.push((at(j), w, r));
+            mean += r * w;
+            total += w;
+        }
+        if total <= 0.0 {
+            continue;
+        }
+        // Only the foot's drift within its contact matters, not where it
+        // is: centre its asks on zero.
+        let mean = mean / total;
+        for &(i, w, r) in &need {
+            sum[i] += (r - mean) * w;
+            weight[i] += w;
+        }
+    }
+    let known: Vec<usize> = (0..n).filter(|&i| weight[i] > 1e-3).collect();
+    if known.is_empty() {
+        return Vec::new();
+    }
+    let mut out: Vec<Vec3> = (0..n)
+        .map(|i| {
+            if weight[i] > 1e-3 {
+                sum[i] / weight[i]
+            } else {
+                Vec3::ZERO
+            }
+        })
+        .collect();
+    // Across flights (no foot down): a straight line between the offsets
+    // either side, cyclically.
+    for (a, &i) in known.iter().enumerate() {
+        let j = known[(a + 1) % known.len()];
+        let gap = (j + n - i) % n;
+        let gap = if gap == 0 { n } else { gap };
+        for s in 1..gap {
+            let u = s as f32 / gap as f32;
+            out[(i + s) % n] = out[i].lerp(out[j], u);
+        }
+    }
+    // Smoothed over the key spacing (a triangular filter, cyclic), then
+    // centred so the body's mean position is the clip's.
+    let r = smooth.min(n / 4) as isize;
+    if r > 0 {
+        let src = out.clone();
+        for (i, o) in out.iter_mut().enumerate() {
+            let (mut s, mut w) = (Vec3::ZERO, 0.0);
+            for d in -r..=r {
+                let k = (r + 1 - d.abs()) as f32;
+                s += src[(i as isize + d).rem_euclid(n as isize) as usize] * k;
+                w += k;
+            }
+            *o = s / w;
+        }
+    }
+    let mean = out.iter().sum::<Vec3>() / n as f32;
+    for o in &mut out {
+        *o -= mean;
+    }
+    out
+}
+
+/// The offset at clip fraction `u` (cyclic, linear between samples); zero
+/// when there is none.
+pub fn at(surge: &[Vec3], u: f32) -> Vec3 {
+    match crate::math::cyclic_samples(surge.len(), u) {
+        Some((i, j, f)) => surge[i].lerp(surge[j], f),
+        None => Vec3::ZERO,
+    }
+}
+
+fn smoothstep(a: f32, b: f32, x: f32) -> f32 {
+    if b <= a {
+        return if x >= a { 1.0 } else { 0.0 };
+    }
+    let t = ((x - a) / (b - a)).clamp(0.0, 1.0);
+    t * t * (3.0 - 2.0 * t)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn times(lift: f32, liftoff: f32, strike: f32, land: f32) -> KeyTimes {
+        KeyTimes {
+            lift,
+            liftoff,
+            strike,
+            land,
+            postlift: liftoff,
+            preland: strike,
+            linear_end: lift,
+            linear_start: land,
+        }
+    }
+
+    /// A foot planted from 0.7 to 0.3 of the cycle (stance at 0), sliding
+    /// back along -Z by `slide(t)` and swinging forward in between.
+    fn leg(n: usize, stance: usize, slide: impl Fn(f32) -> f32) -> LegCurves {
+        let base = (0..n)
+            .map(|i| {
+                let t = ((i + n - stance) % n) as f32 / n as f32;
+                let t = if t > 0.5 { t - 1.0 } else { t };
+                Vec3::new(0.0, 0.0, slide(t))
+            })
+            .collect();
+        LegCurves {
+            base,
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn steady_feet_need_no_surge() {
+        let n = 200;
+        let g = -0.01; // per sample
+        let a = leg(n, 0, |t| g * t * n as f32);
+        let b = leg(n, 100, |t| g * t * n as f32);
+        let k = times(0.3, 0.32, 0.68, 0.7);
+        let s = surge(
+            &[a, b],
+            &[
+                Stance {
+                    sample: 0,
+                    times: k,
+                },
+                Stance {
+                    sample: 100,
+                    times: k,
+                },
+            ],
+            Vec3::Z * g,
+            3,
+        );
+        assert_eq!(s.len(), n);
+        let max = s.iter().map(|v| v.length()).fold(0.0, f32::max);
+        assert!(max < 1e-4, "{max}");
+    }
+
+    #[test]
+    fn a_foot_that_slows_in_its_stance_is_carried_by_the_body() {
+        // The foot slides back at the ground's speed plus a wobble
+        // 0.05 sin(2πt/0.6): the surge must cancel the wobble where the
+        // foot is down, so base + surge moves steadily.
+        let n = 400;
+        let g = -0.005;
+        let wobble = |t: f32| 0.05 * (std::f32::consts::TAU * t / 0.6).sin();
+        let a = leg(n, 0, |t| g * t * n as f32 + wobble(t));
+        let k = times(0.3, 0.3, 0.7, 0.7);
+        let s = surge(
+            std::slice::from_ref(&a),
+            &[Stance {
+                sample: 0,
+                times: k,
+            }],
+            Vec3::Z * g,
+            0,
+        );
+        // Inside the full-weight part of the contact the corrected base
+        // moves at exactly g per sample.
+        let lo = -(0.3 - MIN_RAMP) * n as f32;
+        let hi = (0.3 - MIN_RAMP) * n as f32;
+        for j in (lo as isize + 1)..(hi as isize - 1) {
+            let i = j.rem_euclid(n as isize) as usize;
+            let i1 = (i + 1) % n;
+            let step = (a.base[i1] + s[i1]) - (a.base[i] + s[i]);
+            assert!((step.z - g).abs() < 1e-4, "at {j}: {step}");
+            assert!(step.x.abs() < 1e-6);
+        }
+        // Centred and periodic.
+        let mean = s.iter().sum::<Vec3>() / n as f32;
+        assert!(mean.length() < 1e-5);
+        assert!(s.iter().all(|v| v.y == 0.0 && v.is_finite()));
+    }
+
+    #[test]
+    fn flights_are_bridged_and_sampling_is_cyclic() {
+        let s = vec![Vec3::X, Vec3::Z, -Vec3::X, -Vec3::Z];
+        assert!((at(&s, 0.125) - Vec3::new(0.5, 0.0, 0.5)).length() < 1e-6);
+        assert!((at(&s, 0.875) - Vec3::new(0.5, 0.0, -0.5)).length() < 1e-6);
+        assert_eq!(at(&s, 1.0), Vec3::X);
+        assert_eq!(at(&[], 0.3), Vec3::ZERO);
+        assert_eq!(at(&s, f32::NAN), Vec3::ZERO);
+        // No foot ever down: nothing.
+        let a = leg(50, 0, |_| 0.0);
+        let k = times(0.0, 0.0, 1.0, 1.0);
+        assert!(surge(
+            &[a],
+            &[Stance {
+                sample: 0,
+                times: k
+            }],
+            Vec3::Z,
+            1
+        )
+        .is_empty());
+    }
+}
