@@ -30,7 +30,6 @@ const NOT_YET: &[(&str, &str)] = &[
     ("RobotExpressive.glb", "stairs_up"),
     ("RobotExpressive.glb", "stairs_down"),
     ("RobotExpressive.glb", "crates"),
-    ("RobotExpressive.glb", "planet"),
 ];
 
 fn setup(file: &str) -> Locomotion {

@@ -422,3 +422,41 @@ fn fading_from_one_motion_group_to_another_keeps_the_feet_planted() {
         "a planted heel slid {skate:.4} m through the fade"
     );
 }
+
+#[test]
+fn the_cadence_does_not_depend_on_which_way_world_up_points() {
+    // The same walk on level ground and on a plane whose up is tilted 70°
+    // from world +Y (the side of a planet): the character's frame is the
+    // same, so the cycle duration must be too. (The duration rules once
+    // read the world vectors' horizontal part, so on a planet's side most
+    // of the speed went missing and the strides grew.)
+    let (loco, _) = setup("biped");
+    let tilt = Quat::from_rotation_x(70f32.to_radians());
+    let mut durations = Vec::new();
+    for turn in [Quat::IDENTITY, tilt] {
+        let up = turn * Vec3::Y;
+        let ground = Plane::new(Vec3::ZERO, up).unwrap();
+        let mut ch = Character::new(&loco).unwrap();
+        let dt = 1.0 / 60.0;
+        let speed = 1.2;
+        let mut last = f32::NAN;
+        for i in 0..120 {
+            let position = turn * Vec3::new(0.0, 0.0, speed * dt * i as f32);
+            let input = Input {
+                position,
+                orientation: turn,
+                velocity: turn * Vec3::Z * speed,
+                angular_speed: 0.3,
+                dt,
+            };
+            tick(&loco, &mut ch, &input, &ground);
+            last = ch.cycle_duration;
+        }
+        durations.push(last);
+    }
+    assert!(durations[0].is_finite() && durations[0] > 0.0);
+    assert!(
+        (durations[0] - durations[1]).abs() < 1e-4 * durations[0],
+        "{durations:?}"
+    );
+}

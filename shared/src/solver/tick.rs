@@ -213,7 +213,12 @@ fn weights_and_duration(loco: &Locomotion, ch: &mut Character, f: &Frame) {
     }
     ch.weights.copy_from_slice(ch.smoother.weights());
     let native = loco.motions.native_cycle(&ch.weights);
-    let motion_in = BlendMotionInput::from_vectors(f.flat_v, f.up * f.angular, f.accel);
+    // The rules read speeds in a frame whose up is +Y: the character's
+    // (on a planet's side, world +Y is not up, and the world vectors'
+    // horizontal parts would miss most of the speed).
+    let to_char = f.orientation.inverse();
+    let motion_in =
+        BlendMotionInput::from_vectors(to_char * f.flat_v, Vec3::Y * f.angular, to_char * f.accel);
     ch.cycle_duration = loco.rules.cycle_duration(native, motion_in);
     // Up or down a steep slope the legs cannot rise or drop a whole
     // level stride's height in one step: the cadence rises so that the
