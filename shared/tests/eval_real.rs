@@ -22,7 +22,6 @@ const MODELS: [&str; 2] = ["Fox.glb", "RobotExpressive.glb"];
 
 const NOT_YET: &[(&str, &str)] = &[
     ("Fox.glb", "flat_native"),
-    ("Fox.glb", "speed_sweep"),
     ("RobotExpressive.glb", "flat_native"),
     ("RobotExpressive.glb", "slope_up_20"),
     ("RobotExpressive.glb", "slope_down_20"),

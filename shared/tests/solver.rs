@@ -460,3 +460,55 @@ fn the_cadence_does_not_depend_on_which_way_world_up_points() {
         "{durations:?}"
     );
 }
+
+#[test]
+fn a_foot_held_back_by_the_ik_cap_stays_out_of_the_ground() {
+    // With a tiny max IK displacement every foot on a 20° slope is held
+    // back towards its animated place (carried to the footprint's level),
+    // far from where the ground wants it. Held back, a foot rolling onto
+    // its toe used to be pulled with its toe into the slope; the capped
+    // target now keeps both ends out of it, as the uncapped goal is kept.
+    let params = Params {
+        max_ik_adjustment: 0.02,
+        ..Params::default()
+    };
+    let (loco, _) = setup_with("biped", &params);
+    let slope = footfall::terrain::shapes::slope(20.0, 6.0, 40.0).unwrap();
+    let mut ch = Character::new(&loco).unwrap();
+    let dt = 1.0 / 60.0;
+    let (mut deepest, mut capped) = (0.0f32, 0usize);
+    for k in 0..360 {
+        let z = 1.4 * k as f32 * dt;
+        let y = slope
+            .raycast(&Ray::new(Vec3::new(0.0, 100.0, z), Vec3::NEG_Y, 200.0))
+            .map_or(0.0, |h| h.point.y);
+        let input = Input {
+            position: Vec3::new(0.0, y, z),
+            orientation: Quat::IDENTITY,
+            velocity: Vec3::new(0.0, 0.0, 1.4),
+            angular_speed: 0.0,
+            dt,
+        };
+        tick(&loco, &mut ch, &input, &slope);
+        for (l, leg) in loco.rig.legs.iter().enumerate() {
+            capped += ch.legs[l].reach_failed as usize;
+            let ms = &ch.model_space;
+            let world = |p: Vec3| ch.root_position + ch.root_orientation * p;
+            let heel = world(ms.get(leg.ankle as usize).transform_point3(leg.heel_offset));
+            let toe = world(
+                ms.get(leg.toe as usize)
+                    .transform_point3(leg.toe_tip_offset),
+            );
+            for p in [heel, toe] {
+                if let Some(g) = slope.raycast(&Ray::new(p + Vec3::Y * 2.0, Vec3::NEG_Y, 4.0)) {
+                    deepest = deepest.max(g.point.y - p.y);
+                }
+            }
+        }
+    }
+    assert!(capped > 100, "the cap held {capped} leg ticks back");
+    assert!(
+        deepest < 0.002,
+        "a foot end {deepest:.4} m inside the slope"
+    );
+}

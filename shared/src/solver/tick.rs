@@ -660,6 +660,8 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
             up,
             orientation,
             body,
+            ground,
+            probe: gp.max_step_height.max(1e-4),
         };
         solve_leg(loco, ch, l, leg, &at);
     }
@@ -780,13 +782,16 @@ fn flight_hang(ms: &crate::ModelSpace, leg: &crate::Leg, foot: Vec3) -> f32 {
 
 /// Where the character stands this tick, for the leg solves.
 #[derive(Clone, Copy)]
-struct Placement {
+struct Placement<'g> {
     /// World → character space (after hip lowering).
     to_char: Affine3A,
     up: Vec3,
     /// The orientation the game gave, and the body's (hugged, leaned).
     orientation: Quat,
     body: Quat,
+    /// The ground, and how far above a foot end to probe it from.
+    ground: &'g dyn Ground,
+    probe: f32,
 }
 
 fn solve_leg(loco: &Locomotion, ch: &mut Character, l: usize, leg: &crate::Leg, at: &Placement) {
@@ -795,6 +800,8 @@ fn solve_leg(loco: &Locomotion, ch: &mut Character, l: usize, leg: &crate::Leg, 
         up: up_world,
         orientation,
         body,
+        ground: terrain,
+        probe,
     } = *at;
     let sk = &loco.model.skeleton;
     let ms = &ch.animated_space;
@@ -832,6 +839,28 @@ fn solve_leg(loco: &Locomotion, ch: &mut Character, l: usize, leg: &crate::Leg, 
     // Held back by the displacement cap: the foot is not where the ground
     // wants it.
     let capped = (target - wanted).length() > 1e-4 * (1.0 + wanted.length());
+    // Pulled back towards the animation, the foot may be pulled into the
+    // ground (the animated ankle carried to the footprint's level is below
+    // a foot that rolls up onto its toe): keep both ends out of it, as the
+    // goal was kept (the guard in `tick`).
+    let target = if capped {
+        let from_char = to_char.inverse();
+        let heel = ankle_m.transform_point3(leg.heel_offset);
+        let toe = ms
+            .get(leg.toe as usize)
+            .transform_point3(leg.toe_tip_offset);
+        let mut sink = 0.0f32;
+        for end in [heel, toe] {
+            let p = from_char.transform_point3(target + tilt * (end - ankle));
+            let ray = Ray::new(p + up_world * probe, -up_world, 2.0 * probe);
+            if let Some(hit) = terrain.raycast(&ray) {
+                sink = sink.max((hit.point - p).dot(up_world));
+            }
+        }
+        target + up_c * sink.clamp(0.0, GUARD_MAX * loco.leg_length)
+    } else {
+        target
+    };
 
     // Chain IK: deltas D_i (pre-multiplied onto each chain joint's global
     // rotation, totals including the parents' turns).
