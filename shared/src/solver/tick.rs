@@ -513,9 +513,14 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
                 // Raise it where the ground under and ahead of the foot
                 // is higher than the path (SPEC 4.3's "better").
                 let ahead = flat(along).normalize_or(flat(foot).normalize_or_zero());
+                // The foot as it will be turned (tilted from the ground it
+                // left to the ground it goes to): on a slope a level foot
+                // would have its toe in the hill, and the foot would be
+                // thrown up by that much as it lifts.
+                let turned = foot_turn(loco, view, foot, up) * foot;
                 let probe = FootInFlight {
                     base: on_path,
-                    foot: flat(foot),
+                    foot: turned,
                     ahead,
                     hang: flight_hang(&ch.animated_space, leg, b.foot),
                     min_reach_ahead: 0.25 * loco.leg_length,

@@ -18,7 +18,9 @@ use glam::Vec3;
 pub struct FootInFlight {
     /// The foot base on the step path (world).
     pub base: Vec3,
-    /// Heel → toe along the ground plane, world (its length is the foot's).
+    /// Heel → toe, world (its length is the foot's): level, or tilted as
+    /// the foot will be (to a slope), when the points along it are probed
+    /// at their own heights.
     pub foot: Vec3,
     /// Unit direction of travel of the step, along the ground plane.
     pub ahead: Vec3,
@@ -98,7 +100,7 @@ pub fn clearance(
         return 0.0;
     }
     let along = foot.foot.normalize_or(foot.ahead);
-    let lowest = foot.base.dot(up) - foot.hang.max(0.0);
+    let hang = foot.hang.max(0.0);
     let mut need = 0.0f32;
     for x in PROBES {
         let unit = length.max(foot.min_reach_ahead);
@@ -113,7 +115,9 @@ pub fn clearance(
         };
         // Ahead of the toe the ground may be higher by its distance.
         let slack = (x - 1.1).max(0.0) * unit;
-        let rise = hit.point.dot(up) + margin - slack - lowest;
+        // Measured from that point of the foot (a foot tilted to a slope
+        // has its toe higher than its heel), less what hangs below it.
+        let rise = hit.point.dot(up) + margin - slack - (at.dot(up) - hang);
         let weight = if x > 1.0 {
             foot.look_ahead.clamp(0.0, 1.0)
         } else {
@@ -199,6 +203,35 @@ mod tests {
         // Just above the floor: rise to the margin.
         let need = clearance(&floor, &foot_at(0.0, 0.005), Vec3::Y, 0.02, 1.0);
         assert!((need - 0.015).abs() < 1e-5, "{need}");
+    }
+
+    #[test]
+    fn a_foot_tilted_to_a_slope_is_probed_at_its_own_heights() {
+        // A 20° ramp, the foot on it tilted with it, its heel (the base)
+        // 1 cm above it: what is missing is the margin (1 cm) and the
+        // ramp's rise over the probe just beyond the toe tip (0.1 foot
+        // lengths ahead). (Measured from the base's height, the toe would
+        // have been taken for 0.25 tan 20° = 9 cm under the ramp.)
+        let ramp = shapes::slope(20.0, 2.0, 4.0).unwrap();
+        let t = 20f32.to_radians().tan();
+        let base = Vec3::new(0.0, 1.0 * t + 0.01, 1.0);
+        let tilted = FootInFlight {
+            base,
+            foot: Vec3::new(0.0, t, 1.0).normalize() * 0.25,
+            ahead: Vec3::Z,
+            hang: 0.0,
+            min_reach_ahead: 0.0,
+            look_ahead: 1.0,
+        };
+        let need = clearance(&ramp, &tilted, Vec3::Y, 0.02, 1.0);
+        assert!((need - (0.01 + 0.025 * t)).abs() < 1e-3, "{need}");
+        // The same foot held level has its toe in the ramp: it must rise.
+        let level = FootInFlight {
+            foot: Vec3::new(0.0, 0.0, 0.25),
+            ..tilted
+        };
+        let need = clearance(&ramp, &level, Vec3::Y, 0.02, 1.0);
+        assert!((need - (0.275 * t + 0.01)).abs() < 2e-3, "{need}");
     }
 
     #[test]
