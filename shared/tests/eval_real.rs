@@ -24,7 +24,6 @@ const NOT_YET: &[(&str, &str)] = &[
     ("Fox.glb", "flat_native"),
     ("RobotExpressive.glb", "flat_native"),
     ("RobotExpressive.glb", "slope_up_20"),
-    ("RobotExpressive.glb", "slope_down_20"),
     ("RobotExpressive.glb", "slope_up_35"),
     ("RobotExpressive.glb", "stairs_up"),
     ("RobotExpressive.glb", "stairs_down"),

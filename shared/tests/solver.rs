@@ -512,3 +512,42 @@ fn a_foot_held_back_by_the_ik_cap_stays_out_of_the_ground() {
         "a foot end {deepest:.4} m inside the slope"
     );
 }
+
+#[test]
+fn the_cadence_rises_up_a_steep_slope_but_not_down_one() {
+    // Up 35° the biped cannot climb a level stride's height per cycle, so
+    // it steps quicker; down the same slope it keeps its level cadence
+    // (the front foot reaches down, the hips follow).
+    let (loco, _) = setup("biped");
+    let speed = 1.4;
+    let cadence = |angle: f32| {
+        let slope = footfall::terrain::shapes::slope(angle, 6.0, 60.0).unwrap();
+        let mut ch = Character::new(&loco).unwrap();
+        let dt = 1.0 / 60.0;
+        let mut sum = 0.0;
+        for k in 0..300 {
+            let z = speed * k as f32 * dt;
+            let y = slope
+                .raycast(&Ray::new(Vec3::new(0.0, 100.0, z), Vec3::NEG_Y, 200.0))
+                .map_or(0.0, |h| h.point.y);
+            let input = Input {
+                position: Vec3::new(0.0, y, z),
+                orientation: Quat::IDENTITY,
+                velocity: Vec3::new(0.0, 0.0, speed),
+                angular_speed: 0.0,
+                dt,
+            };
+            tick(&loco, &mut ch, &input, &slope);
+            if k >= 240 {
+                sum += ch.cycle_duration;
+            }
+        }
+        sum / 60.0
+    };
+    let (level, up, down) = (cadence(0.0), cadence(35.0), cadence(-35.0));
+    assert!(up < 0.9 * level, "up {up} vs level {level}");
+    assert!(
+        (down - level).abs() < 1e-3 * level,
+        "down {down} vs level {level}"
+    );
+}

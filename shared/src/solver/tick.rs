@@ -220,11 +220,15 @@ fn weights_and_duration(loco: &Locomotion, ch: &mut Character, f: &Frame) {
     let motion_in =
         BlendMotionInput::from_vectors(to_char * f.flat_v, Vec3::Y * f.angular, to_char * f.accel);
     ch.cycle_duration = loco.rules.cycle_duration(native, motion_in);
-    // Up or down a steep slope the legs cannot rise or drop a whole
-    // level stride's height in one step: the cadence rises so that the
-    // height gained per cycle stays within what a leg can take.
+    // Up a steep slope the legs cannot rise a whole level stride's
+    // height in one step: the cadence rises so that the height gained per
+    // cycle stays within what a leg can take. Not going down: there the
+    // front foot reaches down and the hips follow (SPEC 4.5), while
+    // shorter strides would leave the animation's full-length ones far
+    // from their footprints (RobotExpressive's 2-leg steps down 20°: the
+    // IK displacement cap held its feet 0.15–0.3 leg lengths short).
     let floor = MIN_CYCLE_FRACTION / native.frequency_hz;
-    let rise = f.flat_v.length() * ch.climb.abs();
+    let rise = f.flat_v.length() * ch.climb.max(0.0);
     cap_cadence(
         &mut ch.cycle_duration,
         MAX_RISE * loco.leg_length,
