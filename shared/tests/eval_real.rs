@@ -74,3 +74,65 @@ fn real_models_meet_the_bars_where_they_can() {
         not_yet_met.join(", ")
     );
 }
+
+#[test]
+fn a_rolling_foot_the_leg_cannot_reach_lets_go() {
+    // RobotExpressive climbing 20°: its trailing foot, still rolling off
+    // its footprint (the clip's push-off lasts a quarter of the cycle),
+    // falls out of reach as the straight-legged body climbs on. It lets go
+    // the tick after it first fails and swings from its footprint, instead
+    // of failing to reach (dragged) until its liftoff: 5 ticks in a row
+    // before.
+    use footfall::{
+        eval::{build, Driver, Scale, DT},
+        solver::{tick, Character, LegPhase},
+    };
+    let loco = setup("RobotExpressive.glb");
+    let scale = Scale::of(&loco).unwrap();
+    let runs = build(ScenarioName::SlopeUp20, &scale).unwrap();
+    let legs = loco.rig.legs.len();
+    let (mut failing, mut longest, mut failed) = (vec![0usize; legs], 0usize, 0usize);
+    let (mut largest_jump, mut released) = (0.0f32, 0usize);
+    for run in &runs {
+        let mut ch = Character::new(&loco).unwrap();
+        let mut driver = Driver::new(&run.script, run.ground.as_ref(), run.up);
+        let mut input = driver.input(DT);
+        let mut last: Vec<Option<(LegPhase, glam::Vec3, bool)>> = vec![None; legs];
+        loop {
+            tick(&loco, &mut ch, &input, run.ground.as_ref());
+            for l in 0..legs {
+                let v = &ch.legs[l];
+                if v.phase == LegPhase::Lifting && v.reach_failed {
+                    failed += 1;
+                    failing[l] += 1;
+                    longest = longest.max(failing[l]);
+                } else {
+                    failing[l] = 0;
+                }
+                // Let go (failing while it rolled off, in flight now): the
+                // swing starts where the foot stood.
+                if let Some((LegPhase::Lifting, target, true)) = last[l] {
+                    if v.phase == LegPhase::Flight {
+                        released += 1;
+                        let jump = (v.base_target - target).length() / loco.leg_length;
+                        largest_jump = largest_jump.max(jump);
+                    }
+                }
+                last[l] = Some((v.phase, v.base_target, v.reach_failed));
+            }
+            if driver.finished() {
+                break;
+            }
+            input = driver.step(DT);
+        }
+    }
+    assert!(failed > 0, "the scenario no longer strains the push-off");
+    assert!(released > 0, "no foot let go");
+    assert!(
+        longest <= 1,
+        "a rolling foot failed {longest} ticks in a row"
+    );
+    // The swing starts where the foot stood (the step shape's first
+    // tick's travel, not a jump).
+    assert!(largest_jump < 0.1, "{largest_jump} leg lengths");
+}

@@ -132,6 +132,9 @@ pub struct Character {
     /// Per leg: the cycle time its current step left the ground (the
     /// liftoff, or later for a step begun when un-parking mid-swing).
     pub(super) step_start: Vec<f32>,
+    /// Per leg: let go of its footprint before its liftoff, because the
+    /// leg could not reach it while the foot rolled off (see `tick`).
+    pub(super) released: Vec<bool>,
     /// Per leg: some weight was on a cycle last tick.
     pub(super) cycling: Vec<bool>,
     pub(super) last_velocity: Vec3,
@@ -255,6 +258,7 @@ impl Character {
             lean: crate::body::Lean::default(),
             wants_step: vec![false; loco.rig.legs.len()],
             step_start: vec![0.0; loco.rig.legs.len()],
+            released: vec![false; loco.rig.legs.len()],
             cycling: vec![false; loco.rig.legs.len()],
             last_velocity: Vec3::ZERO,
             climb: 0.0,

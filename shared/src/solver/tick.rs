@@ -135,6 +135,16 @@ fn phase_of(t: f32, b: &LegBlend) -> LegPhase {
     }
 }
 
+/// The phase a leg is in: parked legs stand, a foot released early from
+/// its roll-off is already in flight, otherwise the key times say.
+fn leg_phase(view: &LegView, released: bool, t: f32, b: &LegBlend) -> LegPhase {
+    match phase_of(t, b) {
+        _ if view.parked => LegPhase::Planted,
+        LegPhase::Lifting if released => LegPhase::Flight,
+        p => p,
+    }
+}
+
 /// One tick's input made safe: non-finite values replaced (by the last
 /// position, identity, zero), `dt` clamped to `[0, MAX_DT]`.
 struct Frame {
@@ -452,15 +462,29 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
                 view.parked = false;
                 ch.wants_step[l] = false;
             }
-            if b.cycling && crossed(b.liftoff) {
+            // A foot still rolling off its footprint that its leg could not
+            // reach last tick (the body has walked on, up a slope or off a
+            // crate, further than the clip's push-off stretches) lets go
+            // now: its step starts from the footprint over the rest of the
+            // swing, instead of the foot being dragged until liftoff.
+            if b.cycling
+                && !view.parked
+                && view.reach_failed
+                && phase_of(t, &b) == LegPhase::Lifting
+                && !ch.released[l]
+            {
+                ch.released[l] = true;
+                view.previous = view.footprint;
+                ch.step_start[l] = t;
+            }
+            if !matches!(phase_of(t, &b), LegPhase::Lifting | LegPhase::Flight) || view.parked {
+                ch.released[l] = false;
+            }
+            if b.cycling && crossed(b.liftoff) && !ch.released[l] {
                 view.previous = view.footprint;
                 ch.step_start[l] = b.liftoff;
             }
-            let phase = if view.parked {
-                LegPhase::Planted
-            } else {
-                phase_of(t, &b)
-            };
+            let phase = leg_phase(view, ch.released[l], t, &b);
             if matches!(phase, LegPhase::Lifting | LegPhase::Flight) {
                 let ahead = (1.0 - t) * ch.cycle_duration;
                 let (wanted, how) = predict_how(ahead, view.footprint.heel);
@@ -477,11 +501,7 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
                 view.footprint = view.next;
             }
         }
-        let phase = if view.parked {
-            LegPhase::Planted
-        } else {
-            phase_of(t, &b)
-        };
+        let phase = leg_phase(view, ch.released[l], t, &b);
         ch.cycling[l] = b.cycling;
         view.cycle = t;
         view.phase = phase;
@@ -490,7 +510,11 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
             LegPhase::Flight => {
                 // A step begun late (un-parked mid-swing) runs the whole
                 // step shape over what is left of the swing.
-                let start = ch.step_start[l].clamp(b.liftoff, b.strike);
+                let start = if ch.released[l] {
+                    ch.step_start[l].min(b.strike)
+                } else {
+                    ch.step_start[l].clamp(b.liftoff, b.strike)
+                };
                 let s = ((t - start) / (b.strike - start).max(1e-4)).clamp(0.0, 1.0);
                 let t_shape = b.liftoff + s * (b.strike - b.liftoff);
                 view.progress = s;
