@@ -2,10 +2,19 @@
 //! RobotExpressive), with their legs detected as a user's would be.
 //!
 //! The cells in `NOT_YET` do not meet every bar yet; the closing note of
-//! issue 4 gives their figures and why (both clips skate or sink their
-//! feet in the raw animation, which bounds fidelity, and RobotExpressive
-//! walks 4.3 leg lengths a second). As in `eval.rs`, the list can only
-//! shrink: `not_yet_is_still_not_met` fails once a listed cell passes.
+//! issue 4 gives their figures and why. In short: fidelity on flat ground
+//! is bounded by the clips themselves (the Fox's four paws slide back at
+//! speeds that differ by up to ±20 % even after the body's surge, so
+//! planting them all takes IK; RobotExpressive's raw clips put a toe up
+//! to 151 mm under their own floor as it rolls off, and its legs are
+//! straight at strike, so the few centimetres that lift it out bend the
+//! knee by tens of degrees),
+//! and RobotExpressive walks 2-leg-length steps on straight legs with a
+//! foot 0.81 leg lengths long: on treads 0.35 leg lengths deep, or up
+//! 20–35° slopes within the default IK displacement cap, some foot cannot
+//! be placed. As in `eval.rs`, the list can only shrink:
+//! `real_models_meet_the_bars_where_they_can` fails once a listed cell
+//! passes.
 
 mod common;
 
