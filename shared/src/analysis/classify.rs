@@ -43,8 +43,7 @@ pub fn analyse_samples(
     samples: &Samples,
     options: &AnalysisOptions,
 ) -> ClipAnalysis {
-    let mut stances = Vec::new();
-    let first = analyse_once(clip, rig, samples, options, &mut stances);
+    let first = analyse_once(clip, rig, samples, options);
     if first.kind != ClipKind::Cycle {
         return first;
     }
@@ -52,7 +51,7 @@ pub fn analyse_samples(
     let n = samples.n;
     let ground = -first.cycle_direction * first.cycle_distance_m / n as f32;
     let smooth = (samples.samples_per_key.round() as usize).max(n / 100);
-    let mut offset = surge::surge(&first.curves, &stances, ground, smooth);
+    let mut offset = surge::surge(&first.curves, &first.legs, ground, smooth);
     let largest = offset.iter().map(|v| v.length()).fold(0.0f32, f32::max);
     // (NaN from a degenerate clip counts as no surge.)
     if largest.is_nan() || largest <= 1e-4 * samples.leg_length {
@@ -73,12 +72,13 @@ pub fn analyse_samples(
             c.base[i] += *o;
         }
     }
-    for ((l, c), st) in out.legs.iter_mut().zip(&out.curves).zip(&stances) {
-        l.stance_position = flat(c.base[st.sample]) + Vec3::Y * rig.ground_height;
-        l.slide = cycle::slide(&c.base, st.sample, l.liftoff_time, l.strike_time).0;
+    for (l, c) in out.legs.iter_mut().zip(&out.curves) {
+        let stance = (l.stance_time * n as f32).round() as usize % n;
+        l.stance_position = flat(c.base[stance]) + Vec3::Y * rig.ground_height;
+        l.slide = cycle::slide(&c.base, stance, l.liftoff_time, l.strike_time).0;
         l.trajectory = cycle::trajectory(
             &c.base,
-            st.sample,
+            stance,
             flat(l.stance_position),
             out.cycle_direction,
             out.cycle_distance_m,
@@ -88,14 +88,13 @@ pub fn analyse_samples(
     out
 }
 
-/// One pass of the per-leg steps and the decision; where every leg
-/// steps, each leg's stance sample and key times go in `stances`.
+/// The per-leg steps in SPEC order and the decision, on the markers as
+/// sampled.
 fn analyse_once(
     clip: &Clip,
     rig: &Rig,
     samples: &Samples,
     options: &AnalysisOptions,
-    stances: &mut Vec<surge::Stance>,
 ) -> ClipAnalysis {
     let n = samples.n;
     let mut curves = samples.legs.clone();
@@ -217,13 +216,8 @@ fn analyse_once(
 
     // Every leg steps: measure the cycle.
     let mut legs = Vec::with_capacity(work.len());
-    stances.clear();
     for (w, c) in work.iter().zip(&out.curves) {
         let k = w.times.clone().expect("checked above");
-        stances.push(surge::Stance {
-            sample: w.stance,
-            times: k,
-        });
         let (slide, _, _) = cycle::slide(&c.base, w.stance, k.liftoff, k.strike);
         let (distance, direction) =
             cycle::ground_motion(&c.base, w.stance, k.linear_start, k.linear_end);

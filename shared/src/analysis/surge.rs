@@ -26,51 +26,47 @@
 //! average leaves the rest to the IK, as before. Clips whose feet already
 //! move steadily (the built-in characters) get an offset of ~0.
 
-use super::{keytimes::KeyTimes, sampling::LegCurves};
+use super::{sampling::LegCurves, LegCycle};
 use crate::math::flat;
 use glam::Vec3;
-
-/// One leg's stance in a cycle, as the key times found it.
-#[derive(Clone, Copy, Debug)]
-pub struct Stance {
-    /// Sample of the leg's stance time.
-    pub sample: usize,
-    pub times: KeyTimes,
-}
 
 /// Shortest ramp of a foot's weight in and out of its contact, cycle
 /// fraction, so the offset does not jump where a foot strikes flat.
 const MIN_RAMP: f32 = 0.05;
 
 /// The offset per sample (character space, horizontal; `n` samples, mean
-/// zero), for curves whose bases are filled in. `ground` is the ground's
-/// motion under a planted foot per sample (the negated cycle velocity per
-/// sample). `smooth` is the smoothing radius in samples. Empty when no
-/// foot is ever down.
-pub fn surge(curves: &[LegCurves], stances: &[Stance], ground: Vec3, smooth: usize) -> Vec<Vec3> {
+/// zero), for curves whose bases are filled in and the legs' key times.
+/// `ground` is the ground's motion under a planted foot per sample (the
+/// negated cycle velocity per sample). `smooth` is the smoothing radius in
+/// samples. Empty when no foot is ever down.
+pub fn surge(curves: &[LegCurves], legs: &[LegCycle], ground: Vec3, smooth: usize) -> Vec<Vec3> {
     let n = curves.first().map_or(0, |c| c.base.len());
-    if n == 0 || curves.len() != stances.len() || !ground.is_finite() {
+    if n == 0 || curves.len() != legs.len() || !ground.is_finite() {
         return Vec::new();
     }
     let ground = flat(ground);
     let mut sum = vec![Vec3::ZERO; n];
     let mut weight = vec![0.0f32; n];
     let mut need = Vec::with_capacity(n);
-    for (c, st) in curves.iter().zip(stances) {
-        let k = &st.times;
+    for (c, k) in curves.iter().zip(legs) {
+        let stance = (k.stance_time * n as f32).round() as usize % n;
         // The contact from strike (before stance) to liftoff (after), in
         // samples from stance; full weight from land to lift.
-        let start = k.strike - 1.0;
-        let end = k.liftoff;
+        let start = k.strike_time - 1.0;
+        let end = k.liftoff_time;
         if end <= start {
             continue;
         }
-        let ramp_in = (k.land - k.strike).max(MIN_RAMP).min(0.5 * (end - start));
-        let ramp_out = (k.liftoff - k.lift).max(MIN_RAMP).min(0.5 * (end - start));
+        let ramp_in = (k.land_time - k.strike_time)
+            .max(MIN_RAMP)
+            .min(0.5 * (end - start));
+        let ramp_out = (k.liftoff_time - k.lift_time)
+            .max(MIN_RAMP)
+            .min(0.5 * (end - start));
         let first = (start * n as f32).ceil() as isize;
         let last = (end * n as f32).floor() as isize;
-        let at = |j: isize| (st.sample as isize + j).rem_euclid(n as isize) as usize;
-        let anchor = flat(c.base[st.sample]);
+        let at = |j: isize| (stance as isize + j).rem_euclid(n as isize) as usize;
+        let anchor = flat(c.base[stance]);
         // The offset this foot asks for at each of its samples: where a
         // foot moving with the ground would be, minus where it is.
         need.clear();
@@ -161,16 +157,23 @@ fn smoothstep(a: f32, b: f32, x: f32) -> f32 {
 mod tests {
     use super::*;
 
-    fn times(lift: f32, liftoff: f32, strike: f32, land: f32) -> KeyTimes {
-        KeyTimes {
-            lift,
-            liftoff,
-            strike,
-            land,
-            postlift: liftoff,
-            preland: strike,
-            linear_end: lift,
-            linear_start: land,
+    /// A leg whose stance is at `stance` of `n` samples, with these key
+    /// times (relative to stance).
+    fn times(n: usize, stance: usize, lift: f32, liftoff: f32, strike: f32, land: f32) -> LegCycle {
+        LegCycle {
+            stance_time: stance as f32 / n as f32,
+            lift_time: lift,
+            liftoff_time: liftoff,
+            strike_time: strike,
+            land_time: land,
+            postlift_time: liftoff,
+            preland_time: strike,
+            stance_position: Vec3::ZERO,
+            foot_direction: Vec3::Z,
+            cycle_distance: 1.0,
+            cycle_direction: Vec3::Z,
+            slide: Vec3::ZERO,
+            trajectory: Vec::new(),
         }
     }
 
@@ -196,18 +199,11 @@ mod tests {
         let g = -0.01; // per sample
         let a = leg(n, 0, |t| g * t * n as f32);
         let b = leg(n, 100, |t| g * t * n as f32);
-        let k = times(0.3, 0.32, 0.68, 0.7);
         let s = surge(
             &[a, b],
             &[
-                Stance {
-                    sample: 0,
-                    times: k,
-                },
-                Stance {
-                    sample: 100,
-                    times: k,
-                },
+                times(n, 0, 0.3, 0.32, 0.68, 0.7),
+                times(n, 100, 0.3, 0.32, 0.68, 0.7),
             ],
             Vec3::Z * g,
             3,
@@ -226,13 +222,9 @@ mod tests {
         let g = -0.005;
         let wobble = |t: f32| 0.05 * (std::f32::consts::TAU * t / 0.6).sin();
         let a = leg(n, 0, |t| g * t * n as f32 + wobble(t));
-        let k = times(0.3, 0.3, 0.7, 0.7);
         let s = surge(
             std::slice::from_ref(&a),
-            &[Stance {
-                sample: 0,
-                times: k,
-            }],
+            &[times(n, 0, 0.3, 0.3, 0.7, 0.7)],
             Vec3::Z * g,
             0,
         );
@@ -263,16 +255,6 @@ mod tests {
         assert_eq!(at(&s, f32::NAN), Vec3::ZERO);
         // No foot ever down: nothing.
         let a = leg(50, 0, |_| 0.0);
-        let k = times(0.0, 0.0, 1.0, 1.0);
-        assert!(surge(
-            &[a],
-            &[Stance {
-                sample: 0,
-                times: k
-            }],
-            Vec3::Z,
-            1
-        )
-        .is_empty());
+        assert!(surge(&[a], &[times(50, 0, 0.0, 0.0, 1.0, 1.0)], Vec3::Z, 1).is_empty());
     }
 }
