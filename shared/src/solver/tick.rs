@@ -135,6 +135,18 @@ fn phase_of(t: f32, b: &LegBlend) -> LegPhase {
     }
 }
 
+/// How deep (along `up`, ≥ 0) the deeper of a foot's two ends lies below
+/// the ground found within `probe` above or below it: how far the foot
+/// must rise to stand on it.
+fn depth_below_ground(ground: &dyn Ground, ends: [Vec3; 2], up: Vec3, probe: f32) -> f32 {
+    ends.iter()
+        .filter_map(|&p| {
+            let hit = ground.raycast(&Ray::new(p + up * probe, -up, 2.0 * probe))?;
+            Some((hit.point - p).dot(up))
+        })
+        .fold(0.0, f32::max)
+}
+
 /// The phase a leg is in: parked legs stand, a foot released early from
 /// its roll-off is already in flight, otherwise the key times say.
 fn leg_phase(view: &LegView, released: bool, t: f32, b: &LegBlend) -> LegPhase {
@@ -633,14 +645,8 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
         let toe_a = ms
             .get(leg.toe as usize)
             .transform_point3(leg.toe_tip_offset);
-        let mut sink = 0.0f32;
-        for end in [heel_a, toe_a] {
-            let p = goal + turn * (orientation * (end - ankle));
-            let h = gp.max_step_height.max(1e-4);
-            if let Some(hit) = ground.raycast(&Ray::new(p + up * h, -up, 2.0 * h)) {
-                sink = sink.max((hit.point - p).dot(up));
-            }
-        }
+        let ends = [heel_a, toe_a].map(|end| goal + turn * (orientation * (end - ankle)));
+        let sink = depth_below_ground(ground, ends, up, gp.max_step_height.max(1e-4));
         let goal = goal + up * sink.clamp(0.0, GUARD_MAX * loco.leg_length);
         ch.foot_turn[l] = turn;
         ch.ankle_goal[l] = goal;
@@ -882,14 +888,8 @@ fn solve_leg(loco: &Locomotion, ch: &mut Character, l: usize, leg: &crate::Leg, 
         let toe = ms
             .get(leg.toe as usize)
             .transform_point3(leg.toe_tip_offset);
-        let mut sink = 0.0f32;
-        for end in [heel, toe] {
-            let p = from_char.transform_point3(target + tilt * (end - ankle));
-            let ray = Ray::new(p + up_world * probe, -up_world, 2.0 * probe);
-            if let Some(hit) = terrain.raycast(&ray) {
-                sink = sink.max((hit.point - p).dot(up_world));
-            }
-        }
+        let ends = [heel, toe].map(|end| from_char.transform_point3(target + tilt * (end - ankle)));
+        let sink = depth_below_ground(terrain, ends, up_world, probe);
         target + up_c * sink.clamp(0.0, GUARD_MAX * loco.leg_length)
     } else {
         target
