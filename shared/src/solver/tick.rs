@@ -1,10 +1,12 @@
 //! One solver tick, in SPEC order:
 //! 1. blend weights from the velocity (3.1, 3.4),
 //! 2. cycle duration and the shared clock (3.2, 3.3),
-//! 3. the animated pose: every weighted clip sampled and blended,
+//! 3. the animated pose: every weighted clip sampled and blended, the body
+//!    carried by the cycles' surge (`analysis::surge`),
 //! 4. per leg: its cycle time and phase, the next footprint predicted and
-//!    grounded while the foot is up (4.1, 4.2), the planted footprint kept,
-//!    the foot base's target on the footprint or along the step path (4.3),
+//!    grounded while the foot is up (4.1, 4.2), the planted footprint kept
+//!    (a rolling foot its leg could not reach lets go early), the foot
+//!    base's target on the footprint or along the step path (4.3),
 //! 5. the body hugging the ground and leaning (4.7),
 //! 6. hips lowered where a leg cannot reach (4.5),
 //! 7. leg IK with the foot turned to the ground, within the caps (4.4, 4.5).
