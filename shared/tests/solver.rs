@@ -42,6 +42,22 @@ struct Stats {
     body_up: Vec3,
 }
 
+/// Tick `k` of a game walking its character straight along +Z at `speed`
+/// with the root kept on `ground`.
+fn walking(ground: &dyn Ground, speed: f32, k: usize, dt: f32) -> Input {
+    let z = speed * k as f32 * dt;
+    let y = ground
+        .raycast(&Ray::new(Vec3::new(0.0, 100.0, z), Vec3::NEG_Y, 200.0))
+        .map_or(0.0, |h| h.point.y);
+    Input {
+        position: Vec3::new(0.0, y, z),
+        orientation: Quat::IDENTITY,
+        velocity: Vec3::new(0.0, 0.0, speed),
+        angular_speed: 0.0,
+        dt,
+    }
+}
+
 /// Walks straight along +Z at `speed` for `seconds` on `ground`, and
 /// measures how far each heel slides while its leg is planted (from the
 /// moment it plants) and how deep it goes below the ground.
@@ -62,19 +78,7 @@ fn walk_with(name: &str, params: &Params, speed: f32, seconds: f32, ground: &dyn
     };
     let steps = (seconds / dt) as usize;
     for k in 0..steps {
-        // The game keeps its root on the ground.
-        let z = speed * k as f32 * dt;
-        let y = ground
-            .raycast(&Ray::new(Vec3::new(0.0, 100.0, z), Vec3::NEG_Y, 200.0))
-            .map_or(0.0, |h| h.point.y);
-        let input = Input {
-            position: Vec3::new(0.0, y, z),
-            orientation: Quat::IDENTITY,
-            velocity: Vec3::new(0.0, 0.0, speed),
-            angular_speed: 0.0,
-            dt,
-        };
-        tick(&loco, &mut ch, &input, ground);
+        tick(&loco, &mut ch, &walking(ground, speed, k, dt), ground);
         assert!(
             ch.model_space.matrices().iter().all(|m| m.is_finite()),
             "tick {k}: non-finite pose"
@@ -478,18 +482,7 @@ fn a_foot_held_back_by_the_ik_cap_stays_out_of_the_ground() {
     let dt = 1.0 / 60.0;
     let (mut deepest, mut capped) = (0.0f32, 0usize);
     for k in 0..360 {
-        let z = 1.4 * k as f32 * dt;
-        let y = slope
-            .raycast(&Ray::new(Vec3::new(0.0, 100.0, z), Vec3::NEG_Y, 200.0))
-            .map_or(0.0, |h| h.point.y);
-        let input = Input {
-            position: Vec3::new(0.0, y, z),
-            orientation: Quat::IDENTITY,
-            velocity: Vec3::new(0.0, 0.0, 1.4),
-            angular_speed: 0.0,
-            dt,
-        };
-        tick(&loco, &mut ch, &input, &slope);
+        tick(&loco, &mut ch, &walking(&slope, 1.4, k, dt), &slope);
         for (l, leg) in loco.rig.legs.iter().enumerate() {
             capped += ch.legs[l].reach_failed as usize;
             let ms = &ch.model_space;
@@ -526,18 +519,7 @@ fn the_cadence_rises_up_a_steep_slope_but_not_down_one() {
         let dt = 1.0 / 60.0;
         let mut sum = 0.0;
         for k in 0..300 {
-            let z = speed * k as f32 * dt;
-            let y = slope
-                .raycast(&Ray::new(Vec3::new(0.0, 100.0, z), Vec3::NEG_Y, 200.0))
-                .map_or(0.0, |h| h.point.y);
-            let input = Input {
-                position: Vec3::new(0.0, y, z),
-                orientation: Quat::IDENTITY,
-                velocity: Vec3::new(0.0, 0.0, speed),
-                angular_speed: 0.0,
-                dt,
-            };
-            tick(&loco, &mut ch, &input, &slope);
+            tick(&loco, &mut ch, &walking(&slope, speed, k, dt), &slope);
             if k >= 240 {
                 sum += ch.cycle_duration;
             }
