@@ -519,19 +519,27 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
         ch.cycling[l] = b.cycling;
         view.cycle = t;
         view.phase = phase;
-        view.progress = 0.0;
+        // A step begun late (un-parked mid-swing, or let go early) runs
+        // the whole step shape over what is left of the swing.
+        let start = if ch.released[l] {
+            ch.step_start[l].min(b.strike)
+        } else {
+            ch.step_start[l].clamp(b.liftoff, b.strike)
+        };
+        view.progress = match phase {
+            LegPhase::Flight => ((t - start) / (b.strike - start).max(1e-4)).clamp(0.0, 1.0),
+            _ => 0.0,
+        };
+        let foot = orientation * b.foot;
+        // The foot turned to the ground, once per tick: the flight's
+        // clearance probes it, the IK below turns the ankle goal by it
+        // and the leg solve tilts the foot by it.
+        let turn = foot_turn(loco, view, foot, up);
+        ch.foot_turn[l] = turn;
         view.base_target = match phase {
             LegPhase::Flight => {
-                // A step begun late (un-parked mid-swing) runs the whole
-                // step shape over what is left of the swing.
-                let start = if ch.released[l] {
-                    ch.step_start[l].min(b.strike)
-                } else {
-                    ch.step_start[l].clamp(b.liftoff, b.strike)
-                };
-                let s = ((t - start) / (b.strike - start).max(1e-4)).clamp(0.0, 1.0);
+                let s = view.progress;
                 let t_shape = b.liftoff + s * (b.strike - b.liftoff);
-                view.progress = s;
                 let ends = FlightEnds {
                     from: view.previous.heel,
                     from_normal: view.previous.normal,
@@ -540,7 +548,6 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
                 };
                 let along = view.next.heel - view.previous.heel;
                 let flat = |v: Vec3| v - up * v.dot(up);
-                let foot = orientation * b.foot;
                 let mut shape = trajectory(loco, &ch.weights, l, t_shape);
                 shape.z = bounded_reach(
                     ground,
@@ -559,7 +566,7 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
                 // left to the ground it goes to): on a slope a level foot
                 // would have its toe in the hill, and the foot would be
                 // thrown up by that much as it lifts.
-                let turned = foot_turn(loco, view, foot, up) * foot;
+                let turned = turn * foot;
                 let probe = FootInFlight {
                     base: on_path,
                     foot: turned,
@@ -635,7 +642,7 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
         let hip = root.transform_point3(ms.get(leg.hip as usize).transform_point3(Vec3::ZERO));
         // Where the ankle must go (world): the foot base on its target,
         // the foot turned to the ground about it.
-        let turn = foot_turn(loco, &ch.legs[l], orientation * ch.leg_foot[l], up);
+        let turn = ch.foot_turn[l];
         let base = animated_base(ms, leg, ch.leg_foot[l]);
         let goal = ch.legs[l].base_target + turn * (orientation * (ankle - base));
         // Last guard: neither end of the foot below the ground. Clips often
@@ -650,7 +657,6 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
         let ends = [heel_a, toe_a].map(|end| goal + turn * (orientation * (end - ankle)));
         let sink = depth_below_ground(ground, ends, up, gp.max_step_height.max(1e-4));
         let goal = goal + up * sink.clamp(0.0, GUARD_MAX * loco.leg_length);
-        ch.foot_turn[l] = turn;
         ch.ankle_goal[l] = goal;
         let length: f32 = leg
             .chain
