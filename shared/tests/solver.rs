@@ -533,3 +533,42 @@ fn the_cadence_rises_up_a_steep_slope_but_not_down_one() {
         "down {down} vs level {level}"
     );
 }
+
+#[test]
+fn the_body_does_not_jump_when_a_foot_lands_a_step_higher() {
+    // The climb the body leans into is read off the footprints, which
+    // change level at once as a foot lands on the next tread. Leaning
+    // turns the body about its hips, moving the root under them; a lean
+    // that followed the footprints at once would jerk the whole body
+    // back or forth by a hand's width in one tick at every step.
+    let (loco, _) = setup("biped");
+    let l = loco.leg_length;
+    let stairs = footfall::terrain::shapes::stairs(0.2 * l, 0.35 * l, 40, 6.0).unwrap();
+    let mut ch = Character::new(&loco).unwrap();
+    let dt = 1.0 / 60.0;
+    let speed = 1.2;
+    let flat = |v: Vec3| Vec3::new(v.x, 0.0, v.z);
+    let (mut last, mut largest, mut leaned) = (None::<Vec3>, 0.0f32, 0.0f32);
+    for k in 0..400 {
+        let input = walking(&stairs, speed, k, dt);
+        tick(&loco, &mut ch, &input, &stairs);
+        // Where the body stands against where the game put it.
+        let offset = flat(ch.root_position - input.position);
+        if let Some(last) = last {
+            largest = largest.max(offset.distance(last));
+        }
+        last = Some(offset);
+        leaned = leaned.max((ch.root_orientation * Vec3::Y).angle_between(Vec3::Y));
+    }
+    assert!(
+        leaned.to_degrees() > 5.0,
+        "it leans into the climb: {leaned}"
+    );
+    assert!(
+        // 0.045 leg lengths when the lean followed the footprints at
+        // once; 0.009 following the smoothed climb.
+        largest < 0.015 * l,
+        "the body moved {:.3} leg lengths against the game's position in one tick",
+        largest / l
+    );
+}

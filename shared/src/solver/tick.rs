@@ -594,8 +594,10 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
     let (hug_x, hug_z) = (p.ground_hug_x.unwrap_or(0.0), p.ground_hug_z.unwrap_or(0.0));
     let hug = hug_rotation(orientation, normal, hug_x, hug_z);
     let climb = climb_slope(&ch.feet, up, flat_v, CLIMB_SPREAD * loco.leg_length);
-    // The cadence follows the climb smoothly: on stairs the fit through
-    // the footprints jumps with every step.
+    // The cadence and the lean follow the climb smoothly: on stairs the
+    // fit through the footprints jumps with every step, and a lean that
+    // followed it at once would swing the body about its hips by several
+    // degrees in one tick (the lean's own sensitivity smooths on top).
     let k = if dt > 0.0 {
         1.0 - (-dt / CLIMB_SMOOTHING).exp()
     } else {
@@ -607,7 +609,7 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
     let lean_accel = lean_accel_of(accel, loco);
     ch.lean.update(
         lean_accel,
-        climb,
+        ch.climb,
         p.accelerate_tilt_sensitivity,
         p.climb_tilt_sensitivity,
         dt,
