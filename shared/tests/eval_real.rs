@@ -36,7 +36,6 @@ const NOT_YET: &[(&str, &str)] = &[
     ("RobotExpressive.glb", "slope_up_35"),
     ("RobotExpressive.glb", "stairs_up"),
     ("RobotExpressive.glb", "stairs_down"),
-    ("RobotExpressive.glb", "crates"),
 ];
 
 fn setup(file: &str) -> Locomotion {

@@ -33,6 +33,26 @@ impl GroundingParams {
     }
 }
 
+/// The leg that will stand on a footprint, as it will be at touch-down:
+/// where its hip is and how long it is. A foot that must slide off an
+/// edge has two places to go (back onto the level it started on, or on
+/// past the edge); the leg may reach only one of them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LegReach {
+    pub hip: Vec3,
+    pub length: f32,
+}
+
+impl LegReach {
+    /// Whether the leg can reach a foot at `heel`: no further from the
+    /// hip across the ground (perpendicular to `up`) than its length,
+    /// however far the hips are lowered.
+    fn reaches(&self, heel: Vec3, up: Vec3) -> bool {
+        let d = heel - self.hip;
+        (d - up * d.dot(up)).length() <= self.length
+    }
+}
+
 /// A footprint on the ground.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Footprint {
@@ -78,13 +98,15 @@ fn cast(ground: &dyn Ground, at: Vec3, up: Vec3, p: &GroundingParams) -> Option<
 /// heel → toe vector there is `foot` (both at the character's current
 /// ground level), `up` being the character's up. `fallback` is where the
 /// foot stands now: if the prediction is not walkable the footprint moves
-/// back towards it.
+/// back towards it. `reach`, when given, is the leg at touch-down: off an
+/// edge the foot goes to the side the leg can reach.
 pub fn ground_footprint(
     ground: &dyn Ground,
     heel: Vec3,
     foot: Vec3,
     up: Vec3,
     fallback: Vec3,
+    reach: Option<&LegReach>,
     params: &GroundingParams,
 ) -> (Footprint, Grounding) {
     let up = up.normalize_or(Vec3::Y);
@@ -92,7 +114,7 @@ pub fn ground_footprint(
     // Try the prediction, then points nearer the fallback.
     for (k, f) in [0.0f32, 0.25, 0.5, 0.75, 1.0].into_iter().enumerate() {
         let h = heel.lerp(fallback, f);
-        if let Some((fp, edge)) = try_at(ground, h, foot, up, length, params) {
+        if let Some((fp, edge)) = try_at(ground, h, foot, up, length, reach, params) {
             let how = match (k, edge) {
                 (0, false) => Grounding::Direct,
                 (0, true) => Grounding::OffEdge,
@@ -116,6 +138,7 @@ fn try_at(
     foot: Vec3,
     up: Vec3,
     length: f32,
+    reach: Option<&LegReach>,
     p: &GroundingParams,
 ) -> Option<(Footprint, bool)> {
     let hh = cast(ground, heel, up, p);
@@ -126,7 +149,7 @@ fn try_at(
         (None, None) => None,
         // Different levels, or one end over nothing walkable (a hole, a
         // steep face): an edge under the foot.
-        _ => off_edge(ground, heel, foot, up, hh, th, p).map(|f| (f, true)),
+        _ => off_edge(ground, heel, foot, up, hh, th, reach, p).map(|f| (f, true)),
     }
 }
 
@@ -138,7 +161,9 @@ fn coplanar(a: &Hit, b: &Hit, tol: f32) -> bool {
 }
 
 /// Finds the edge between the heel's and the toe's surface by bisection
-/// and slides the foot fully onto the one that holds more of it.
+/// and slides the foot fully onto the one that holds more of it, unless
+/// only the other side can be stood on or reached.
+#[allow(clippy::too_many_arguments)]
 fn off_edge(
     ground: &dyn Ground,
     heel: Vec3,
@@ -146,6 +171,7 @@ fn off_edge(
     up: Vec3,
     hh: Option<Hit>,
     th: Option<Hit>,
+    reach: Option<&LegReach>,
     p: &GroundingParams,
 ) -> Option<Footprint> {
     let tol = p.edge_tolerance * foot.length();
@@ -170,16 +196,31 @@ fn off_edge(
     let edge = 0.5 * (lo + hi);
     // More than half the foot on the heel's level: pull it back so the
     // toe stops short of the edge; else push it forward past the edge.
+    // (A foot longer than the leg's stride, like a big robot's, moves by
+    // much either way: the side the leg can reach wins.)
     let margin = 0.02;
-    let shift = if edge >= 0.5 {
-        -(1.0 - edge + margin)
-    } else {
-        edge + margin
-    };
-    let heel2 = heel + foot * shift;
-    let a = cast(ground, heel2, up, p)?;
-    let b = cast(ground, heel2 + foot, up, p)?;
-    coplanar(&a, &b, tol).then(|| footprint(a, b, up))
+    let back = -(1.0 - edge + margin);
+    let on = edge + margin;
+    let sides = if edge >= 0.5 { [back, on] } else { [on, back] };
+    let mut first = None;
+    for shift in sides {
+        let heel2 = heel + foot * shift;
+        let (Some(a), Some(b)) = (
+            cast(ground, heel2, up, p),
+            cast(ground, heel2 + foot, up, p),
+        ) else {
+            continue;
+        };
+        if !coplanar(&a, &b, tol) {
+            continue;
+        }
+        let fp = footprint(a, b, up);
+        if reach.is_none_or(|r| r.reaches(fp.heel, up)) {
+            return Some(fp);
+        }
+        first.get_or_insert(fp);
+    }
+    first
 }
 
 fn footprint(heel: Hit, toe: Hit, up: Vec3) -> Footprint {
@@ -219,6 +260,7 @@ mod tests {
             Vec3::new(0.0, 0.0, 0.25),
             Vec3::Y,
             Vec3::ZERO,
+            None,
             &params(),
         );
         assert_eq!(how, Grounding::Direct);
@@ -247,6 +289,7 @@ mod tests {
                     foot,
                     up,
                     Vec3::ZERO,
+                    None,
                     &params(),
                 ))
             })
@@ -265,6 +308,18 @@ mod tests {
         assert!((pitch - 20.0).abs() < 0.5, "{pitch}");
     }
 
+    /// Where the first riser of `shapes::stairs(0.18, ..)` stands, by
+    /// probing along +Z.
+    fn first_riser(g: &dyn Ground) -> f32 {
+        (0..400)
+            .map(|i| i as f32 * 0.01 - 1.0)
+            .find(|&z| {
+                g.raycast(&Ray::new(Vec3::new(0.0, 2.0, z), Vec3::NEG_Y, 4.0))
+                    .is_some_and(|h| h.point.y > 0.09)
+            })
+            .expect("a riser")
+    }
+
     #[test]
     fn a_foot_never_straddles_a_step_edge() {
         // Stairs: rise 0.18, tread 0.3. A foot 0.25 long whose heel is 0.1
@@ -272,14 +327,7 @@ mod tests {
         let g = shapes::stairs(0.18, 0.3, 4, 2.0).unwrap();
         let foot = Vec3::new(0.0, 0.0, 0.25);
         let up = Vec3::Y;
-        // Locate the first riser by probing.
-        let riser = (0..400)
-            .map(|i| i as f32 * 0.01 - 1.0)
-            .find(|&z| {
-                g.raycast(&Ray::new(Vec3::new(0.0, 2.0, z), -up, 4.0))
-                    .is_some_and(|h| h.point.y > 0.09)
-            })
-            .expect("a riser");
+        let riser = first_riser(&g);
         for (heel_z, expect_level) in [(riser - 0.05, 0.18), (riser - 0.2, 0.0)] {
             let (f, how) = ground_footprint(
                 &g,
@@ -287,6 +335,7 @@ mod tests {
                 foot,
                 up,
                 Vec3::ZERO,
+                None,
                 &params(),
             );
             assert!(
@@ -303,6 +352,37 @@ mod tests {
                 (f.heel.y - expect_level).abs() < 1e-3,
                 "heel at {heel_z}: level {}",
                 f.heel.y
+            );
+        }
+    }
+
+    #[test]
+    fn off_an_edge_the_foot_goes_where_the_leg_reaches() {
+        // The same first riser; a heel 0.05 before it puts most of the
+        // foot on the step above, where it goes unless the leg, its hip
+        // 0.4 back and 0.3 long, cannot reach that far: then it is pulled
+        // back onto the level below.
+        let g = shapes::stairs(0.18, 0.3, 4, 2.0).unwrap();
+        let foot = Vec3::new(0.0, 0.0, 0.25);
+        let up = Vec3::Y;
+        let riser = first_riser(&g);
+        let heel = Vec3::new(0.0, 0.0, riser - 0.05);
+        let short = LegReach {
+            hip: Vec3::new(0.0, 0.9, riser - 0.4),
+            length: 0.3,
+        };
+        let long = LegReach {
+            length: 1.0,
+            ..short
+        };
+        for (reach, level) in [(None, 0.18), (Some(&long), 0.18), (Some(&short), 0.0)] {
+            let (f, how) = ground_footprint(&g, heel, foot, up, Vec3::ZERO, reach, &params());
+            assert_eq!(how, Grounding::OffEdge, "{reach:?}");
+            assert!(
+                (f.heel.y - level).abs() < 1e-3 && (f.toe.y - level).abs() < 1e-3,
+                "{reach:?}: heel {} toe {}",
+                f.heel,
+                f.toe
             );
         }
     }
@@ -325,6 +405,7 @@ mod tests {
             Vec3::new(0.0, 0.0, 0.25),
             Vec3::Y,
             Vec3::ZERO,
+            None,
             &params(),
         );
         assert_eq!(how, Grounding::FellBack);
@@ -345,6 +426,7 @@ mod tests {
             Vec3::Z * 0.25,
             Vec3::Y,
             Vec3::ZERO,
+            None,
             &params(),
         );
         assert_eq!(how, Grounding::Ungrounded);

@@ -4,5 +4,5 @@
 pub mod ground;
 pub mod predict;
 
-pub use ground::{ground_footprint, Footprint, Grounding, GroundingParams};
+pub use ground::{ground_footprint, Footprint, Grounding, GroundingParams, LegReach};
 pub use predict::{predict_footprint, Motion, Prediction};

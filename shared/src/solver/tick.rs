@@ -19,7 +19,7 @@ use crate::{
     analysis::ClipKind,
     blend::Motion as BlendMotionInput,
     body::{ground_normal, hug_rotation, lean_rotation},
-    footstep::{ground_footprint, predict_footprint, Grounding, GroundingParams, Motion},
+    footstep::{ground_footprint, predict_footprint, Grounding, GroundingParams, LegReach, Motion},
     ik::{cap_displacement, hip_lowering, solve_chain, solve_two_bone, Reach, TwoBone},
     math::{cyclic, cyclic_forward},
     step_path::{
@@ -390,19 +390,35 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
         let t = cyclic(ch.phase - stance);
         ch.leg_foot[l] = b.foot;
         let leg = &loco.rig.legs[l];
+        // The leg as it will be when a predicted foot lands: its hip
+        // carried with the body, its length (off an edge, the footprint
+        // goes to the side the leg can reach).
+        let hip = ch.animated_space.get(leg.hip as usize).translation;
+        let length = chain_length(&ch.animated_space, leg);
+        // A footprint is predicted for the leg's stance time, when the
+        // body is over it; the foot lands earlier, the body further back.
+        let strike_before = (1.0 - b.strike) * ch.cycle_duration;
+        let at_landing = |motion: &Motion, dt_ahead: f32| {
+            let p = predict_footprint(motion, Vec3::ZERO, (dt_ahead - strike_before).max(0.0));
+            LegReach {
+                hip: p.root + p.orientation * Vec3::from(hip),
+                length,
+            }
+        };
         let view = &mut ch.legs[l];
         let before = view.cycle;
         let predict_how = |dt_ahead: f32, from: Vec3| {
             let p = predict_footprint(&motion, b.stance_offset, dt_ahead);
             let foot = p.orientation * b.foot;
-            ground_footprint(ground, p.position, foot, up, from, &gp)
+            let reach = at_landing(&motion, dt_ahead);
+            ground_footprint(ground, p.position, foot, up, from, Some(&reach), &gp)
         };
         let predict = |dt_ahead: f32, from: Vec3| predict_how(dt_ahead, from).0;
         if !ch.started {
             // Start where the animation has the foot, on the ground.
             let start = root.transform_point3(animated_base(&ch.animated_space, leg, b.foot));
             let foot = orientation * b.foot;
-            view.footprint = ground_footprint(ground, start, foot, up, start, &gp).0;
+            view.footprint = ground_footprint(ground, start, foot, up, start, None, &gp).0;
             view.next = view.footprint;
             view.previous = view.footprint;
             // Created standing (or nearly): every foot is parked where it
@@ -419,7 +435,7 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
                 if f < 0.9 {
                     let here = view.footprint.heel;
                     let from = (here - view.next.heel * f) / (1.0 - f);
-                    view.previous = ground_footprint(ground, from, foot, up, here, &gp).0;
+                    view.previous = ground_footprint(ground, from, foot, up, here, None, &gp).0;
                     view.footprint = view.previous;
                 }
             }
@@ -449,7 +465,9 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
                 };
                 let p = predict_footprint(&coming, b.stance_offset, ahead);
                 let foot = p.orientation * b.foot;
-                let next = ground_footprint(ground, p.position, foot, up, from.heel, &gp).0;
+                let reach = at_landing(&coming, ahead);
+                let next =
+                    ground_footprint(ground, p.position, foot, up, from.heel, Some(&reach), &gp).0;
                 let moved = (next.heel - from.heel).length();
                 let turned = next.orientation.angle_between(from.orientation);
                 moved >= loco.params.min_step_distance || turned > PARK_MAX_TURN
@@ -660,15 +678,7 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
         let sink = depth_below_ground(ground, ends, up, gp.max_step_height.max(1e-4));
         let goal = goal + up * sink.clamp(0.0, GUARD_MAX * loco.leg_length);
         ch.ankle_goal[l] = goal;
-        let length: f32 = leg
-            .chain
-            .windows(2)
-            .map(|w| {
-                ms.get(w[0] as usize)
-                    .translation
-                    .distance(ms.get(w[1] as usize).translation)
-            })
-            .sum();
+        let length = chain_length(ms, leg);
         // A separate foot effector rides at its animated offset from the
         // chain's tip (see `solve_leg`): the chain must reach the tip.
         let tip_goal = if leg.separate_foot() {
@@ -716,6 +726,18 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
     }
     ch.model_space.compute(sk, &ch.pose);
     ch.started = true;
+}
+
+/// A leg's length along its chain, hip to ankle (character space).
+fn chain_length(ms: &crate::ModelSpace, leg: &crate::Leg) -> f32 {
+    leg.chain
+        .windows(2)
+        .map(|w| {
+            ms.get(w[0] as usize)
+                .translation
+                .distance(ms.get(w[1] as usize).translation)
+        })
+        .sum()
 }
 
 /// The acceleration the cycles can follow: a game may change velocity in
