@@ -3,12 +3,13 @@
 //!
 //! The cells in `NOT_YET` do not meet every bar yet; the closing note of
 //! issue 4 gives their figures and why. In short: fidelity on flat ground
-//! is bounded by the clips themselves (the Fox's four paws slide back at
-//! speeds that differ by up to ±20 % even after the body's surge, so
-//! planting them all takes IK; RobotExpressive's raw clips put a toe up
-//! to 151 mm under their own floor as it rolls off, and its legs are
-//! straight at strike, so the few centimetres that lift it out bend the
-//! knee by tens of degrees),
+//! is held back by the clips themselves (the Fox's four paws slide back at
+//! speeds that differ by up to ±20 % even after the body's surge, and its
+//! Run lands a hind paw at 0.95 of its stride and slides on, so planting
+//! them all takes IK and, at touch-down, hip lowering; RobotExpressive's
+//! raw clips put a toe up to 151 mm under their own floor as it rolls
+//! off, and its legs are straight at strike, so the few centimetres that
+//! lift it out bend the knee by tens of degrees),
 //! and RobotExpressive walks 2-leg-length steps on straight legs with a
 //! foot 0.81 leg lengths long: on treads 0.35 leg lengths deep, or up
 //! 20–35° slopes within the default IK displacement cap, some foot cannot
