@@ -5,8 +5,9 @@
 //! lower than the max step height is stepped to, and a foot never
 //! straddles an edge: when the heel and toe land on different levels the
 //! footprint slides, along the step, onto the level that holds most of
-//! the foot. When nothing valid is found the footprint falls back towards
-//! where the foot already stands.
+//! the foot, or onto the other if only that one is walkable or within the
+//! leg's reach at touch-down. When nothing valid is found the footprint
+//! falls back towards where the foot already stands.
 
 use crate::terrain::{Ground, Hit, Ray};
 use glam::{Quat, Vec3};
