@@ -121,6 +121,8 @@ pub struct Character {
     pub(super) chain_new: Vec<Vec3>,
     /// Per leg, this tick's blended heel → toe vector at stance.
     pub(super) leg_foot: Vec<Vec3>,
+    /// Per leg: its length along the chain in this tick's animated pose.
+    pub(super) chain_length: Vec<f32>,
     /// Per leg, this tick's foot turn to the ground and ankle goal (world).
     pub(super) foot_turn: Vec<Quat>,
     pub(super) ankle_goal: Vec<Vec3>,
@@ -252,6 +254,7 @@ impl Character {
             chain_ori: vec![Quat::IDENTITY; longest],
             chain_new: vec![Vec3::ZERO; longest],
             leg_foot: vec![Vec3::Z; loco.rig.legs.len()],
+            chain_length: vec![0.0; loco.rig.legs.len()],
             feet: vec![Vec3::ZERO; loco.rig.legs.len()],
             foot_turn: vec![Quat::IDENTITY; loco.rig.legs.len()],
             ankle_goal: vec![Vec3::ZERO; loco.rig.legs.len()],

@@ -395,6 +395,7 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
         // goes to the side the leg can reach).
         let hip = ch.animated_space.get(leg.hip as usize).translation;
         let length = chain_length(&ch.animated_space, leg);
+        ch.chain_length[l] = length;
         // A footprint is predicted for the leg's stance time, when the
         // body is over it; the foot lands earlier, the body further back.
         let strike_before = (1.0 - b.strike) * ch.cycle_duration;
@@ -678,7 +679,7 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
         let sink = depth_below_ground(ground, ends, up, gp.max_step_height.max(1e-4));
         let goal = goal + up * sink.clamp(0.0, GUARD_MAX * loco.leg_length);
         ch.ankle_goal[l] = goal;
-        let length = chain_length(ms, leg);
+        let length = ch.chain_length[l];
         // A separate foot effector rides at its animated offset from the
         // chain's tip (see `solve_leg`): the chain must reach the tip.
         let tip_goal = if leg.separate_foot() {
