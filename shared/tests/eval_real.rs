@@ -11,9 +11,9 @@
 //! off, and its legs are straight at strike, so the few centimetres that
 //! lift it out bend the knee by tens of degrees),
 //! and RobotExpressive walks 2-leg-length steps on straight legs with a
-//! foot 0.81 leg lengths long: on treads 0.35 leg lengths deep, or up
-//! 20–35° slopes within the default IK displacement cap, some foot cannot
-//! be placed. As in `eval.rs`, the list can only shrink:
+//! foot 0.81 leg lengths long: on treads 0.35 leg lengths deep, or up a
+//! 35° slope within the default IK displacement cap, some foot cannot be
+//! placed. As in `eval.rs`, the list can only shrink:
 //! `real_models_meet_the_bars_where_they_can` fails once a listed cell
 //! passes.
 
@@ -33,7 +33,6 @@ const MODELS: [&str; 2] = ["Fox.glb", "RobotExpressive.glb"];
 const NOT_YET: &[(&str, &str)] = &[
     ("Fox.glb", "flat_native"),
     ("RobotExpressive.glb", "flat_native"),
-    ("RobotExpressive.glb", "slope_up_20"),
     ("RobotExpressive.glb", "slope_up_35"),
     ("RobotExpressive.glb", "stairs_up"),
     ("RobotExpressive.glb", "stairs_down"),
@@ -89,9 +88,9 @@ fn a_rolling_foot_the_leg_cannot_reach_lets_go() {
     // RobotExpressive climbing 20°: its trailing foot, still rolling off
     // its footprint (the clip's push-off lasts a quarter of the cycle),
     // falls out of reach as the straight-legged body climbs on. It lets go
-    // the tick after it first fails and swings from its footprint, instead
-    // of failing to reach (dragged) until its liftoff: 5 ticks in a row
-    // before.
+    // the tick the IK cap would hold it back and swings from its
+    // footprint, instead of failing to reach (dragged) until its liftoff:
+    // 5 ticks in a row in session 5, 1 (the tick it let go after) since.
     use footfall::{
         eval::{build, Driver, Scale, DT},
         solver::{tick, Character, LegPhase},
@@ -100,34 +99,29 @@ fn a_rolling_foot_the_leg_cannot_reach_lets_go() {
     let scale = Scale::of(&loco).unwrap();
     let runs = build(ScenarioName::SlopeUp20, &scale).unwrap();
     let legs = loco.rig.legs.len();
-    let (mut failing, mut longest, mut failed) = (vec![0usize; legs], 0usize, 0usize);
-    let (mut largest_jump, mut released) = (0.0f32, 0usize);
+    let mut failed_rolling = 0usize;
+    // Per leg: the cycle times at which it went from rolling to flying,
+    // and how far its target moved then.
+    let mut lets_go: Vec<Vec<(f32, f32)>> = vec![Vec::new(); legs];
     for run in &runs {
         let mut ch = Character::new(&loco).unwrap();
         let mut driver = Driver::new(&run.script, run.ground.as_ref(), run.up);
         let mut input = driver.input(DT);
-        let mut last: Vec<Option<(LegPhase, glam::Vec3, bool)>> = vec![None; legs];
+        let mut last: Vec<Option<(LegPhase, glam::Vec3)>> = vec![None; legs];
         loop {
             tick(&loco, &mut ch, &input, run.ground.as_ref());
             for l in 0..legs {
                 let v = &ch.legs[l];
                 if v.phase == LegPhase::Lifting && v.reach_failed {
-                    failed += 1;
-                    failing[l] += 1;
-                    longest = longest.max(failing[l]);
-                } else {
-                    failing[l] = 0;
+                    failed_rolling += 1;
                 }
-                // Let go (failing while it rolled off, in flight now): the
-                // swing starts where the foot stood.
-                if let Some((LegPhase::Lifting, target, true)) = last[l] {
+                if let Some((LegPhase::Lifting, target)) = last[l] {
                     if v.phase == LegPhase::Flight {
-                        released += 1;
                         let jump = (v.base_target - target).length() / loco.leg_length;
-                        largest_jump = largest_jump.max(jump);
+                        lets_go[l].push((v.cycle, jump));
                     }
                 }
-                last[l] = Some((v.phase, v.base_target, v.reach_failed));
+                last[l] = Some((v.phase, v.base_target));
             }
             if driver.finished() {
                 break;
@@ -135,13 +129,26 @@ fn a_rolling_foot_the_leg_cannot_reach_lets_go() {
             input = driver.step(DT);
         }
     }
-    assert!(failed > 0, "the scenario no longer strains the push-off");
-    assert!(released > 0, "no foot let go");
+    assert_eq!(failed_rolling, 0, "rolling feet failed to reach");
+    // The walk's own liftoff (the scenario walks on the Walking clip
+    // alone once started); a foot let go takes off earlier.
+    let walking = loco
+        .played
+        .iter()
+        .find(|a| a.name == "Walking")
+        .expect("RobotExpressive has a Walking clip");
+    let mut early = 0;
+    for (l, times) in lets_go.iter().enumerate() {
+        let liftoff = walking.legs[l].liftoff_time;
+        for &(cycle, jump) in times.iter().filter(|t| t.0 < liftoff - 0.01) {
+            early += 1;
+            // The swing starts where the foot stood (the step shape's
+            // first tick's travel, not a jump).
+            assert!(jump < 0.1, "leg {l} at {cycle}: jumped {jump} leg lengths");
+        }
+    }
     assert!(
-        longest <= 1,
-        "a rolling foot failed {longest} ticks in a row"
+        early > 0,
+        "no foot let go early: the scenario no longer strains the push-off"
     );
-    // The swing starts where the foot stood (the step shape's first
-    // tick's travel, not a jump).
-    assert!(largest_jump < 0.1, "{largest_jump} leg lengths");
 }

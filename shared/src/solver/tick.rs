@@ -9,7 +9,8 @@
 //!    base's target on the footprint or along the step path (4.3),
 //! 5. the body hugging the ground and leaning (4.7),
 //! 6. hips lowered where a leg cannot reach (4.5),
-//! 7. leg IK with the foot turned to the ground, within the caps (4.4, 4.5).
+//! 7. leg IK with the foot turned to the ground, within the caps (4.4, 4.5);
+//!    a rolling foot the displacement cap would hold back lets go at once.
 //!
 //! Deterministic: a pure function of (state, input, ground). Allocates
 //! nothing: every buffer lives in [`Character`].
@@ -911,6 +912,28 @@ fn solve_leg(loco: &Locomotion, ch: &mut Character, l: usize, leg: &crate::Leg, 
     // Held back by the displacement cap: the foot is not where the ground
     // wants it.
     let capped = (target - wanted).length() > 1e-4 * (1.0 + wanted.length());
+    // A foot rolling off its footprint that the cap would hold back (the
+    // body has gone on further than the clip's push-off stretches) lets
+    // go now, before it is dragged: its swing starts from the footprint
+    // (where the foot is this tick), over the rest of the swing. (A roll
+    // the leg cannot reach for other reasons lets go on the next tick, in
+    // `tick`.)
+    let (target, capped) = if capped
+        && view.phase == LegPhase::Lifting
+        && ch.cycling[l]
+        && !view.parked
+        && !ch.released[l]
+    {
+        ch.released[l] = true;
+        ch.step_start[l] = view.cycle;
+        let v = &mut ch.legs[l];
+        v.previous = v.footprint;
+        v.phase = LegPhase::Flight;
+        v.progress = 0.0;
+        (wanted, false)
+    } else {
+        (target, capped)
+    };
     // Pulled back towards the animation, the foot may be pulled into the
     // ground (the animated ankle carried to the footprint's level is below
     // a foot that rolls up onto its toe): keep both ends out of it, as the
