@@ -878,7 +878,7 @@ fn solve_leg(loco: &Locomotion, ch: &mut Character, l: usize, leg: &crate::Leg, 
     } = *at;
     let sk = &loco.model.skeleton;
     let ms = &ch.animated_space;
-    let view = ch.legs[l];
+    let mut view = ch.legs[l];
     let ankle_m = ms.get(leg.ankle as usize);
     let ankle = ankle_m.transform_point3(Vec3::ZERO);
     let tilt = (body.inverse() * ch.foot_turn[l] * orientation).normalize();
@@ -926,10 +926,10 @@ fn solve_leg(loco: &Locomotion, ch: &mut Character, l: usize, leg: &crate::Leg, 
     {
         ch.released[l] = true;
         ch.step_start[l] = view.cycle;
-        let v = &mut ch.legs[l];
-        v.previous = v.footprint;
-        v.phase = LegPhase::Flight;
-        v.progress = 0.0;
+        view.previous = view.footprint;
+        view.phase = LegPhase::Flight;
+        view.progress = 0.0;
+        ch.legs[l] = view;
         (wanted, false)
     } else {
         (target, capped)
