@@ -152,3 +152,64 @@ fn a_rolling_foot_the_leg_cannot_reach_lets_go() {
         "no foot let go early: the scenario no longer strains the push-off"
     );
 }
+
+#[test]
+fn a_toe_under_the_clips_floor_is_turned_out_of_it_not_lifted() {
+    // RobotExpressive's Walking swings its toe up to a tenth of a leg
+    // under its own floor early in each swing. Lifting the foot out bends
+    // its nearly straight knee by tens of degrees (21.5° RMS over those
+    // ticks when only lifting was done); turning the foot about its ankle
+    // (6° on average) takes the toe out and leaves the knee within 6.4°.
+    use footfall::{
+        eval::{build, Driver, Scale, DT},
+        solver::{tick, Character, LegPhase},
+    };
+    let loco = setup("RobotExpressive.glb");
+    let l = loco.leg_length;
+    let floor = loco.rig.ground_height;
+    let scale = Scale::of(&loco).unwrap();
+    let runs = build(ScenarioName::FlatNative, &scale).unwrap();
+    let (mut knee_sq, mut foot_sum, mut n) = (0.0f64, 0.0f64, 0usize);
+    let mut lowest = f32::INFINITY;
+    for run in &runs {
+        let mut ch = Character::new(&loco).unwrap();
+        let mut driver = Driver::new(&run.script, run.ground.as_ref(), run.up);
+        let mut input = driver.input(DT);
+        loop {
+            tick(&loco, &mut ch, &input, run.ground.as_ref());
+            for (i, leg) in loco.rig.legs.iter().enumerate() {
+                if ch.legs[i].phase != LegPhase::Flight || ch.legs[i].progress < 0.05 {
+                    continue;
+                }
+                let toe = |ms: &footfall::ModelSpace| {
+                    ms.get(leg.toe as usize)
+                        .transform_point3(leg.toe_tip_offset)
+                };
+                if toe(ch.animated_space()).y - floor > -0.03 * l {
+                    continue;
+                }
+                let dev = |j: u16| {
+                    ch.pose.locals()[j as usize]
+                        .rotation
+                        .angle_between(ch.animated().locals()[j as usize].rotation)
+                        .to_degrees() as f64
+                };
+                knee_sq += dev(leg.chain[1]).powi(2);
+                foot_sum += dev(leg.ankle);
+                n += 1;
+                let world = ch.root_position + ch.root_orientation * toe(&ch.model_space);
+                lowest = lowest.min(world.y / l);
+            }
+            if driver.finished() {
+                break;
+            }
+            input = driver.step(DT);
+        }
+    }
+    assert!(n > 20, "only {n} ticks with the toe under the floor");
+    let knee = (knee_sq / n as f64).sqrt();
+    let foot = foot_sum / n as f64;
+    assert!(knee < 15.0, "knee RMS {knee:.2} deg over {n} ticks");
+    assert!(foot > 2.0, "foot turned by {foot:.2} deg on average");
+    assert!(lowest > -0.002, "toe {lowest} leg lengths under the ground");
+}

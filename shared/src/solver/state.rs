@@ -126,6 +126,9 @@ pub struct Character {
     /// Per leg, this tick's foot turn to the ground and ankle goal (world).
     pub(super) foot_turn: Vec<Quat>,
     pub(super) ankle_goal: Vec<Vec3>,
+    /// Per leg, this tick's turn of the animated foot about its ankle out
+    /// of the clip's floor (character space, [`crate::ik::foot_pitch`]).
+    pub(super) foot_pitch: Vec<Quat>,
     /// Per leg, the footprint the body hugs and leans by.
     pub(super) feet: Vec<Vec3>,
     pub(super) lean: crate::body::Lean,
@@ -257,6 +260,7 @@ impl Character {
             chain_length: vec![0.0; loco.rig.legs.len()],
             feet: vec![Vec3::ZERO; loco.rig.legs.len()],
             foot_turn: vec![Quat::IDENTITY; loco.rig.legs.len()],
+            foot_pitch: vec![Quat::IDENTITY; loco.rig.legs.len()],
             ankle_goal: vec![Vec3::ZERO; loco.rig.legs.len()],
             lean: crate::body::Lean::default(),
             wants_step: vec![false; loco.rig.legs.len()],

@@ -21,7 +21,10 @@ use crate::{
     blend::Motion as BlendMotionInput,
     body::{ground_normal, hug_rotation, lean_rotation},
     footstep::{ground_footprint, predict_footprint, Grounding, GroundingParams, LegReach, Motion},
-    ik::{cap_displacement, hip_lowering, solve_chain, solve_two_bone, Reach, TwoBone},
+    ik::{
+        cap_displacement, hip_lowering, pitch_out_of_floor, solve_chain, solve_two_bone, Reach,
+        TwoBone,
+    },
     math::{cyclic, cyclic_forward},
     step_path::{
         bounded_reach, clearance, flight_point, sample_trajectory, FlightEnds, FootInFlight,
@@ -56,6 +59,10 @@ const CLIMB_SPREAD: f32 = 0.2;
 const LATE_STEP_MIN: f32 = 0.15;
 /// Least clearance of a foot in flight over the ground, in leg lengths.
 const FLIGHT_MARGIN: f32 = 0.01;
+/// Fraction of a flight over which the foot's turn out of the clip's
+/// floor fades in after liftoff (and out before the strike), so the foot
+/// does not flip as it leaves the ground.
+const PITCH_FADE: f32 = 0.05;
 /// Time constant (s) with which lowered hips come back up.
 const LOWERING_RELAX: f32 = 0.15;
 /// A leg may not straighten beyond this fraction of its length.
@@ -556,6 +563,33 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
         // and the leg solve tilts the foot by it.
         let turn = foot_turn(loco, view, foot, up);
         ch.foot_turn[l] = turn;
+        // In flight, an end of the animated foot under the clip's own
+        // floor is turned out of it about the ankle (the smallest change
+        // that does), within what the tilt to the ground leaves of the max
+        // foot rotation; what is still under is raised (the clearance).
+        // Not on the ground: there a turn about the ankle would slide the
+        // end that touches. So the turn fades in after liftoff and out
+        // before the strike.
+        let pitch = if phase != LegPhase::Flight {
+            Quat::IDENTITY
+        } else {
+            let ms = &ch.animated_space;
+            let ankle = ms.get(leg.ankle as usize).transform_point3(Vec3::ZERO);
+            let heel = ms.get(leg.ankle as usize).transform_point3(leg.heel_offset);
+            let toe = ms
+                .get(leg.toe as usize)
+                .transform_point3(leg.toe_tip_offset);
+            let tilt = (turn * up).angle_between(up);
+            let room = loco.params.max_foot_rotation_deg.to_radians() - tilt;
+            let s = view.progress;
+            let fade =
+                smoothstep(0.0, PITCH_FADE, s) * (1.0 - smoothstep(1.0 - PITCH_FADE, 1.0, s));
+            Quat::IDENTITY.slerp(
+                pitch_out_of_floor(ankle, heel, toe, loco.rig.ground_height, room),
+                fade,
+            )
+        };
+        ch.foot_pitch[l] = pitch;
         view.base_target = match phase {
             LegPhase::Flight => {
                 let s = view.progress;
@@ -586,12 +620,17 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
                 // left to the ground it goes to): on a slope a level foot
                 // would have its toe in the hill, and the foot would be
                 // thrown up by that much as it lifts.
-                let turned = turn * foot;
+                // Probed where the foot is: from its heel to its toe as
+                // animated and turned out of the floor (a paw curled under
+                // its wrist, or uncurled by the turn, is not where the
+                // stance foot vector from its base would put it).
+                let (probe_base, turned, hang) =
+                    flight_extent(&ch.animated_space, leg, b.foot, pitch);
                 let probe = FootInFlight {
-                    base: on_path,
-                    foot: turned,
+                    base: on_path + turn * (orientation * probe_base),
+                    foot: turn * (orientation * turned),
                     ahead,
-                    hang: flight_hang(&ch.animated_space, leg, b.foot),
+                    hang,
                     min_reach_ahead: 0.25 * loco.leg_length,
                     look_ahead: 1.0 - smoothstep(0.5, 0.9, s),
                 };
@@ -676,7 +715,8 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
         let toe_a = ms
             .get(leg.toe as usize)
             .transform_point3(leg.toe_tip_offset);
-        let ends = [heel_a, toe_a].map(|end| goal + turn * (orientation * (end - ankle)));
+        let pitch = ch.foot_pitch[l];
+        let ends = [heel_a, toe_a].map(|end| goal + turn * (orientation * (pitch * (end - ankle))));
         let sink = depth_below_ground(ground, ends, up, gp.max_step_height.max(1e-4));
         let goal = goal + up * sink.clamp(0.0, GUARD_MAX * loco.leg_length);
         ch.ankle_goal[l] = goal;
@@ -842,15 +882,31 @@ fn smoothstep(a: f32, b: f32, x: f32) -> f32 {
     t * t * (3.0 - 2.0 * t)
 }
 
-/// How far the animated foot's lowest point (heel or toe tip) hangs
-/// below its foot base (character space, ≥ 0).
-fn flight_hang(ms: &crate::ModelSpace, leg: &crate::Leg, foot: Vec3) -> f32 {
+/// The animated foot in flight as the clearance probes it (character
+/// space, relative to its foot base): the offset of its heel from the
+/// base and its heel → toe vector, both along the ground, and how far its
+/// lowest end hangs below the base (negative when both ends are above
+/// it), all with the foot turned by `pitch` about the ankle.
+fn flight_extent(
+    ms: &crate::ModelSpace,
+    leg: &crate::Leg,
+    foot: Vec3,
+    pitch: Quat,
+) -> (Vec3, Vec3, f32) {
     let base = animated_base(ms, leg, foot);
-    let heel = ms.get(leg.ankle as usize).transform_point3(leg.heel_offset);
-    let toe = ms
-        .get(leg.toe as usize)
-        .transform_point3(leg.toe_tip_offset);
-    (base.y - heel.y.min(toe.y)).max(0.0)
+    let ankle = ms.get(leg.ankle as usize).transform_point3(Vec3::ZERO);
+    let turned = |p: Vec3| ankle + pitch * (p - ankle);
+    let heel = turned(ms.get(leg.ankle as usize).transform_point3(leg.heel_offset));
+    let toe = turned(
+        ms.get(leg.toe as usize)
+            .transform_point3(leg.toe_tip_offset),
+    );
+    let level = |v: Vec3| Vec3::new(v.x, 0.0, v.z);
+    (
+        level(heel - base),
+        level(toe - heel),
+        base.y - heel.y.min(toe.y),
+    )
 }
 
 /// Where the character stands this tick, for the leg solves.
@@ -881,7 +937,7 @@ fn solve_leg(loco: &Locomotion, ch: &mut Character, l: usize, leg: &crate::Leg, 
     let mut view = ch.legs[l];
     let ankle_m = ms.get(leg.ankle as usize);
     let ankle = ankle_m.transform_point3(Vec3::ZERO);
-    let tilt = (body.inverse() * ch.foot_turn[l] * orientation).normalize();
+    let tilt = (body.inverse() * ch.foot_turn[l] * orientation * ch.foot_pitch[l]).normalize();
     let wanted = to_char.transform_point3(ch.ankle_goal[l]);
     // The cap (SPEC 4.5) limits what the IK adds to the animation, not
     // the terrain under it: measure from the animated ankle carried to

@@ -25,7 +25,9 @@ pub struct FootInFlight {
     /// Unit direction of travel of the step, along the ground plane.
     pub ahead: Vec3,
     /// How far the foot's lowest point (heel or toe) hangs below the base
-    /// along up (≥ 0).
+    /// along up (negative when both ends are above it: the base is a
+    /// reference point of the animated foot, and a foot turned about its
+    /// ankle carries its ends away from it).
     pub hang: f32,
     /// The least distance the probes ahead of the toe look (a point foot
     /// has no length to measure by; the caller passes a fraction of the
@@ -100,7 +102,11 @@ pub fn clearance(
         return 0.0;
     }
     let along = foot.foot.normalize_or(foot.ahead);
-    let hang = foot.hang.max(0.0);
+    let hang = if foot.hang.is_finite() {
+        foot.hang
+    } else {
+        0.0
+    };
     let mut need = 0.0f32;
     for x in PROBES {
         let unit = length.max(foot.min_reach_ahead);
