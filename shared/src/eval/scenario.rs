@@ -247,7 +247,15 @@ pub fn build(name: ScenarioName, scale: &Scale) -> Result<Vec<Run>, Error> {
             )
         }
         ScenarioName::StairsUp | ScenarioName::StairsDown => {
-            let (rise, tread, steps, landing) = (0.2 * l, 0.35 * l, 10usize, 6.0 * l);
+            let (rise, tread, steps) = (0.2 * l, 0.35 * l, 10usize);
+            let top = steps as f32 * tread;
+            let distance = top + 7.0 * l;
+            let seconds = time_for(distance, v);
+            // The landing at the top runs on past where the walk up ends
+            // (a fast walker covers more than `distance` in the shortest
+            // run), so the walk never steps off its far end, 2 leg lengths
+            // down: these are stairs, not a cliff.
+            let landing = (6.0 * l).max(v * seconds - 3.0 * l - top + 4.0 * l);
             let half = 3.0 * l;
             let mut blocks: Vec<Aabb> = (1..=steps)
                 .map(|k| {
@@ -258,13 +266,11 @@ pub fn build(name: ScenarioName, scale: &Scale) -> Result<Vec<Run>, Error> {
                     )
                 })
                 .collect();
-            let top = steps as f32 * tread;
             blocks.push(Aabb::new(
                 Vec3::new(-half, 0.0, top),
                 Vec3::new(half, steps as f32 * rise, top + landing),
             ));
             let ground = shapes::boxes(top + landing + 8.0 * l, &blocks)?;
-            let distance = top + 7.0 * l;
             let script = if name == ScenarioName::StairsUp {
                 Script::new(Vec3::new(0.0, 0.0, -3.0 * l), Quat::IDENTITY, l)
             } else {
@@ -274,10 +280,7 @@ pub fn build(name: ScenarioName, scale: &Scale) -> Result<Vec<Run>, Error> {
                     l,
                 )
             };
-            one(
-                Box::new(ground),
-                script.with(straight(v, time_for(distance, v))),
-            )
+            one(Box::new(ground), script.with(straight(v, seconds)))
         }
         ScenarioName::Rough => {
             let cell = 0.25 * l;
@@ -344,6 +347,52 @@ pub fn build(name: ScenarioName, scale: &Scale) -> Result<Vec<Run>, Error> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_fast_walker_goes_up_the_stairs_and_stays_on_the_landing() {
+        // RobotExpressive walks 4.3 leg lengths a second: the shortest run
+        // (4 s) takes it 17 leg lengths, further than the stairs and a
+        // 6-leg landing reach; it must end on the landing, not 2 leg
+        // lengths down off its far end. Going down, it ends on the floor.
+        use crate::eval::{Driver, DT};
+        let l = 1.0;
+        for speed in [1.0, 4.3] {
+            let scale = Scale {
+                leg: l,
+                cycles: vec![(Vec3::Z * speed, 1.0)],
+            };
+            for (name, end_height) in [
+                (ScenarioName::StairsUp, 10.0 * 0.2 * l),
+                (ScenarioName::StairsDown, 0.0),
+            ] {
+                let runs = build(name, &scale).unwrap();
+                let run = &runs[0];
+                let mut d = Driver::new(&run.script, run.ground.as_ref(), run.up);
+                let mut input = d.input(DT);
+                let mut lowest_after_top = f32::INFINITY;
+                let mut reached_top = false;
+                while !d.finished() {
+                    input = d.step(DT);
+                    reached_top |= input.position.y > 10.0 * 0.2 * l - 1e-3;
+                    if reached_top && name == ScenarioName::StairsUp {
+                        lowest_after_top = lowest_after_top.min(input.position.y);
+                    }
+                }
+                assert!(
+                    (input.position.y - end_height).abs() < 0.05 * l,
+                    "{name:?} at {speed}: ends at height {}",
+                    input.position.y
+                );
+                if name == ScenarioName::StairsUp {
+                    assert!(reached_top, "{speed}: never reached the landing");
+                    assert!(
+                        lowest_after_top > end_height - 0.05 * l,
+                        "{speed}: fell to {lowest_after_top} after the top"
+                    );
+                }
+            }
+        }
+    }
 
     #[test]
     fn names_round_trip() {
