@@ -8,12 +8,13 @@
 //! Run lands a hind paw at 0.95 of its stride and slides on, so planting
 //! them all takes IK and, at touch-down, hip lowering; RobotExpressive's
 //! raw clips put a toe up to 151 mm under their own floor as it rolls
-//! off, and its legs are straight at strike, so the few centimetres that
-//! lift it out bend the knee by tens of degrees),
-//! and RobotExpressive walks 2-leg-length steps on straight legs with a
-//! foot 0.81 leg lengths long: on treads 0.35 leg lengths deep, or up a
-//! 35° slope within the default IK displacement cap, some foot cannot be
-//! placed. As in `eval.rs`, the list can only shrink:
+//! off, and bend its knees backwards past straight in late stance, which
+//! the two-segment IK bends forwards), and RobotExpressive walks
+//! 2-leg-length steps on straight legs with a foot 0.81 leg lengths long:
+//! up a 35° slope its steps outreach the default IK displacement cap, and
+//! going up treads 0.35 leg lengths deep its foot can rest only on its
+//! toe end, the heel over the tread below (float). As in `eval.rs`, the
+//! list can only shrink:
 //! `real_models_meet_the_bars_where_they_can` fails once a listed cell
 //! passes.
 
@@ -35,7 +36,6 @@ const NOT_YET: &[(&str, &str)] = &[
     ("RobotExpressive.glb", "flat_native"),
     ("RobotExpressive.glb", "slope_up_35"),
     ("RobotExpressive.glb", "stairs_up"),
-    ("RobotExpressive.glb", "stairs_down"),
 ];
 
 fn setup(file: &str) -> Locomotion {

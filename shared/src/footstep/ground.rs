@@ -6,8 +6,11 @@
 //! straddles an edge: when the heel and toe land on different levels the
 //! footprint slides, along the step, onto the level that holds most of
 //! the foot, or onto the other if only that one is walkable or within the
-//! leg's reach at touch-down. When nothing valid is found the footprint
-//! falls back towards where the foot already stands.
+//! leg's reach from touch-down to liftoff. A foot longer than the level it
+//! lands on (a big robot's on narrow treads) fits neither: it rests where
+//! predicted on the higher of its ends' levels, the rest of it over the
+//! lower ground. When nothing valid is found the footprint falls back
+//! towards where the foot already stands.
 
 use crate::terrain::{Ground, Hit, Ray};
 use glam::{Quat, Vec3};
@@ -34,23 +37,35 @@ impl GroundingParams {
     }
 }
 
-/// The leg that will stand on a footprint, as it will be at touch-down:
-/// where its hip is and how long it is. A foot that must slide off an
-/// edge has two places to go (back onto the level it started on, or on
-/// past the edge); the leg may reach only one of them.
+/// The leg that will stand on a footprint: where its hip will be at
+/// touch-down and at liftoff, and how long it is. A foot that must slide
+/// off an edge has places to go (back onto the level it started on, on
+/// past the edge, or resting where predicted on the higher level); the
+/// leg may reach only some of them for the whole of its stance (a big
+/// robot's foot pulled back most of a leg onto a landing is reached as it
+/// lands but not by the time the body has walked on to its liftoff).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LegReach {
     pub hip: Vec3,
+    pub liftoff_hip: Vec3,
     pub length: f32,
 }
 
 impl LegReach {
-    /// Whether the leg can reach a foot at `heel`: no further from the
-    /// hip across the ground (perpendicular to `up`) than its length,
-    /// however far the hips are lowered.
-    fn reaches(&self, heel: Vec3, up: Vec3) -> bool {
-        let d = heel - self.hip;
-        (d - up * d.dot(up)).length() <= self.length
+    /// How well the leg reaches a foot at `heel`: 2 at touch-down and at
+    /// liftoff, 1 at touch-down only, 0 not even then. Reaching is being
+    /// no further from the hip across the ground (perpendicular to `up`)
+    /// than its length, however far the hips are lowered.
+    fn score(&self, heel: Vec3, up: Vec3) -> u8 {
+        let reaches = |hip: Vec3| {
+            let d = heel - hip;
+            (d - up * d.dot(up)).length() <= self.length
+        };
+        match (reaches(self.hip), reaches(self.liftoff_hip)) {
+            (true, true) => 2,
+            (true, false) => 1,
+            _ => 0,
+        }
     }
 }
 
@@ -203,25 +218,84 @@ fn off_edge(
     let back = -(1.0 - edge + margin);
     let on = edge + margin;
     let sides = if edge >= 0.5 { [back, on] } else { [on, back] };
-    let mut first = None;
-    for shift in sides {
+    // Each place the foot can go, in order of preference: the side that
+    // holds more of it, the other side, and (a foot longer than the level
+    // it lands on, like a big robot's on stairs whose treads are not half
+    // its length, fits neither) resting where predicted on the higher of
+    // its two ends' levels with the rest over the lower ground, as a
+    // person stands on the ball of the foot on a narrow stair. The first
+    // the leg reaches for its whole stance wins; else the first it reaches
+    // as it lands; else the first.
+    let mut best: Option<(u8, Footprint)> = None;
+    let coplanar_sides = sides.into_iter().filter_map(|shift| {
         let heel2 = heel + foot * shift;
-        let (Some(a), Some(b)) = (
-            cast(ground, heel2, up, p),
-            cast(ground, heel2 + foot, up, p),
-        ) else {
-            continue;
-        };
-        if !coplanar(&a, &b, tol) {
-            continue;
+        let (a, b) = (
+            cast(ground, heel2, up, p)?,
+            cast(ground, heel2 + foot, up, p)?,
+        );
+        coplanar(&a, &b, tol).then(|| footprint(a, b, up))
+    });
+    let resting = std::iter::once(()).filter_map(|_| overhang(ground, foot, up, hh, th, p));
+    for fp in coplanar_sides.chain(resting) {
+        let score = reach.map_or(2, |r| r.score(fp.heel, up));
+        if best.is_none_or(|(s, _)| score > s) {
+            best = Some((score, fp));
         }
-        let fp = footprint(a, b, up);
-        if reach.is_none_or(|r| r.reaches(fp.heel, up)) {
-            return Some(fp);
+        if score == 2 {
+            break;
         }
-        first.get_or_insert(fp);
     }
-    first
+    best.map(|(_, fp)| fp)
+}
+
+/// The footprint flat on the higher of the heel's and toe's hits (see
+/// [`off_edge`]), if the rest of the foot is clear of the ground.
+fn overhang(
+    ground: &dyn Ground,
+    foot: Vec3,
+    up: Vec3,
+    hh: Option<Hit>,
+    th: Option<Hit>,
+    p: &GroundingParams,
+) -> Option<Footprint> {
+    // The supported end, and which way the rest of the foot lies from it.
+    let (end, toward) = match (hh, th) {
+        (Some(a), Some(b)) if (a.point - b.point).dot(up) >= 0.0 => (a, 1.0),
+        (Some(_), Some(b)) | (None, Some(b)) => (b, -1.0),
+        (Some(a), None) => (a, 1.0),
+        (None, None) => return None,
+    };
+    let normal = end.normal.normalize_or(up);
+    // The foot along the supported surface, at its own length.
+    let along = (foot - normal * foot.dot(normal)).normalize_or_zero() * foot.length();
+    if along == Vec3::ZERO {
+        return None;
+    }
+    let other = end.point + along * toward;
+    // Clear: straight down through the sole, from the step height above
+    // it, the first ground met is below the sole.
+    let h = p.max_step_height.max(1e-4);
+    let tol = p.edge_tolerance * foot.length();
+    let clear = [0.25f32, 0.5, 0.75, 1.0].into_iter().all(|x| {
+        let at = end.point + along * (toward * x);
+        ground
+            .raycast(&Ray::new(at + up * h, -up, 2.0 * h))
+            .is_none_or(|hit| (hit.point - at).dot(up) <= tol)
+    });
+    if !clear {
+        return None;
+    }
+    let (heel, toe) = if toward > 0.0 {
+        (end.point, other)
+    } else {
+        (other, end.point)
+    };
+    Some(Footprint {
+        heel,
+        toe,
+        normal,
+        orientation: orientation(toe - heel, normal),
+    })
 }
 
 fn footprint(heel: Hit, toe: Hit, up: Vec3) -> Footprint {
@@ -370,6 +444,7 @@ mod tests {
         let heel = Vec3::new(0.0, 0.0, riser - 0.05);
         let short = LegReach {
             hip: Vec3::new(0.0, 0.9, riser - 0.4),
+            liftoff_hip: Vec3::new(0.0, 0.9, riser - 0.4),
             length: 0.3,
         };
         let long = LegReach {
@@ -379,13 +454,105 @@ mod tests {
         for (reach, level) in [(None, 0.18), (Some(&long), 0.18), (Some(&short), 0.0)] {
             let (f, how) = ground_footprint(&g, heel, foot, up, Vec3::ZERO, reach, &params());
             assert_eq!(how, Grounding::OffEdge, "{reach:?}");
-            assert!(
-                (f.heel.y - level).abs() < 1e-3 && (f.toe.y - level).abs() < 1e-3,
-                "{reach:?}: heel {} toe {}",
-                f.heel,
-                f.toe
-            );
+            assert_flat_at(&f, level, &reach);
         }
+    }
+
+    fn assert_flat_at(f: &Footprint, level: f32, what: &dyn std::fmt::Debug) {
+        assert!(
+            (f.heel.y - level).abs() < 1e-3 && (f.toe.y - level).abs() < 1e-3,
+            "{what:?}: heel {} toe {}, not at {level}",
+            f.heel,
+            f.toe
+        );
+    }
+
+    #[test]
+    fn off_an_edge_the_foot_goes_where_the_leg_reaches_until_liftoff() {
+        // A heel 0.2 before the first riser: most of the foot is on the
+        // floor, where it goes (pulled back 0.055), unless the body walks
+        // on so far by liftoff (hip 0.9 past the riser, leg 1.0) that the
+        // leg would no longer reach it there: then it goes on up.
+        let g = shapes::stairs(0.18, 0.3, 4, 2.0).unwrap();
+        let foot = Vec3::new(0.0, 0.0, 0.25);
+        let riser = first_riser(&g);
+        let heel = Vec3::new(0.0, 0.0, riser - 0.2);
+        let hip = Vec3::new(0.0, 0.9, riser - 0.4);
+        let stays = LegReach {
+            hip,
+            liftoff_hip: hip,
+            length: 1.0,
+        };
+        let walks_on = LegReach {
+            liftoff_hip: Vec3::new(0.0, 0.9, riser + 0.9),
+            ..stays
+        };
+        for (reach, level) in [(stays, 0.0), (walks_on, 0.18)] {
+            let (f, how) =
+                ground_footprint(&g, heel, foot, Vec3::Y, Vec3::ZERO, Some(&reach), &params());
+            assert_eq!(how, Grounding::OffEdge);
+            assert_flat_at(&f, level, &reach);
+        }
+    }
+
+    #[test]
+    fn a_foot_longer_than_a_tread_rests_on_the_higher_level() {
+        // Treads 0.2 deep, rise 0.1, a foot 0.5 long: no tread holds it.
+        // Going up, its toe rests on the tread it reaches and its heel
+        // hangs over the lower ones; going down, its heel stands where
+        // predicted and its toe hangs over the steps below.
+        let g = shapes::stairs(0.1, 0.2, 6, 2.0).unwrap();
+        let up = Vec3::Y;
+        let case = |heel_z: f32, foot: Vec3| {
+            let heel = Vec3::new(0.0, 0.3, heel_z);
+            ground_footprint(&g, heel, foot, up, Vec3::ZERO, None, &params())
+        };
+        // Up: heel over tread 2 (top 0.2), toe over tread 4 (top 0.4).
+        let (f, how) = case(0.25, Vec3::new(0.0, 0.0, 0.5));
+        assert_eq!(how, Grounding::OffEdge);
+        assert!((f.toe - Vec3::new(0.0, 0.4, 0.75)).length() < 1e-3, "{f:?}");
+        assert!(
+            (f.heel - Vec3::new(0.0, 0.4, 0.25)).length() < 1e-3,
+            "{f:?}"
+        );
+        assert!((f.normal - up).length() < 1e-4);
+        // Down: heel over tread 4, toe over tread 2.
+        let (f, how) = case(0.75, Vec3::new(0.0, 0.0, -0.5));
+        assert_eq!(how, Grounding::OffEdge);
+        assert!(
+            (f.heel - Vec3::new(0.0, 0.4, 0.75)).length() < 1e-3,
+            "{f:?}"
+        );
+        assert!((f.toe - Vec3::new(0.0, 0.4, 0.25)).length() < 1e-3, "{f:?}");
+        // Never into the ground: a ridge between the ends, higher than
+        // both, leaves nothing to rest on.
+        let ridge = shapes::boxes(
+            5.0,
+            &[
+                crate::terrain::Aabb::new(Vec3::new(-1.0, 0.0, 0.42), Vec3::new(1.0, 0.3, 0.48)),
+                crate::terrain::Aabb::new(Vec3::new(-1.0, 0.0, 0.6), Vec3::new(1.0, 0.1, 2.0)),
+            ],
+        )
+        .unwrap();
+        let hit = |z: f32| cast(&ridge, Vec3::new(0.0, 0.0, z), up, &params());
+        let foot = Vec3::new(0.0, 0.0, 0.5);
+        assert!(hit(0.2).is_some() && hit(0.7).is_some());
+        assert_eq!(
+            overhang(&ridge, foot, up, hit(0.2), hit(0.7), &params()),
+            None
+        );
+        // Without the ridge the same ends rest on the step.
+        let step = shapes::boxes(
+            5.0,
+            &[crate::terrain::Aabb::new(
+                Vec3::new(-1.0, 0.0, 0.6),
+                Vec3::new(1.0, 0.1, 2.0),
+            )],
+        )
+        .unwrap();
+        let hit = |z: f32| cast(&step, Vec3::new(0.0, 0.0, z), up, &params());
+        let f = overhang(&step, foot, up, hit(0.2), hit(0.7), &params()).expect("resting");
+        assert!((f.heel - Vec3::new(0.0, 0.1, 0.2)).length() < 1e-3, "{f:?}");
     }
 
     #[test]

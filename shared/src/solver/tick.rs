@@ -407,10 +407,15 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
         // A footprint is predicted for the leg's stance time, when the
         // body is over it; the foot lands earlier, the body further back.
         let strike_before = (1.0 - b.strike) * ch.cycle_duration;
+        let liftoff_after = b.liftoff * ch.cycle_duration;
         let at_landing = |motion: &Motion, dt_ahead: f32| {
-            let p = predict_footprint(motion, Vec3::ZERO, (dt_ahead - strike_before).max(0.0));
+            let hip_at = |dt: f32| {
+                let p = predict_footprint(motion, Vec3::ZERO, dt.max(0.0));
+                p.root + p.orientation * Vec3::from(hip)
+            };
             LegReach {
-                hip: p.root + p.orientation * Vec3::from(hip),
+                hip: hip_at(dt_ahead - strike_before),
+                liftoff_hip: hip_at(dt_ahead + liftoff_after),
                 length,
             }
         };
