@@ -95,6 +95,10 @@ pub enum Grounding {
     Ungrounded,
 }
 
+/// How far ground may rise into a resting foot's overhanging sole, as a
+/// fraction of the foot's length (a 26 cm foot: 5 mm).
+const SOLE_CLEARANCE: f32 = 0.02;
+
 /// How far above the step height the rays start: a ray that began inside
 /// a tall crate would see the floor under it, so the ray starts high
 /// enough to see the crate's top, which is then rejected as too high.
@@ -273,9 +277,11 @@ fn overhang(
     }
     let other = end.point + along * toward;
     // Clear: straight down through the sole, from the step height above
-    // it, the first ground met is below the sole.
+    // it, the first ground met is below the sole (to within a hair: the
+    // edge tolerance is for telling levels apart, far too much to let
+    // ground into a foot).
     let h = p.max_step_height.max(1e-4);
-    let tol = p.edge_tolerance * foot.length();
+    let tol = SOLE_CLEARANCE * foot.length();
     let clear = [0.25f32, 0.5, 0.75, 1.0].into_iter().all(|x| {
         let at = end.point + along * (toward * x);
         ground
