@@ -83,6 +83,47 @@ fn real_models_meet_the_bars_where_they_can() {
     );
 }
 
+/// Runs every run of `scenario` on `loco`, calling `each` after every
+/// tick with the character and its legs' views the tick before (`None` on
+/// a run's first tick).
+fn drive(
+    loco: &Locomotion,
+    scenario: ScenarioName,
+    mut each: impl FnMut(&footfall::solver::Character, &[Option<footfall::solver::LegView>]),
+) {
+    use footfall::{
+        eval::{build, Driver, Scale, DT},
+        solver::{tick, Character},
+    };
+    let scale = Scale::of(loco).unwrap();
+    for run in &build(scenario, &scale).unwrap() {
+        let mut ch = Character::new(loco).unwrap();
+        let mut driver = Driver::new(&run.script, run.ground.as_ref(), run.up);
+        let mut input = driver.input(DT);
+        let mut last = vec![None; loco.rig.legs.len()];
+        loop {
+            tick(loco, &mut ch, &input, run.ground.as_ref());
+            each(&ch, &last);
+            for (before, now) in last.iter_mut().zip(&ch.legs) {
+                *before = Some(*now);
+            }
+            if driver.finished() {
+                break;
+            }
+            input = driver.step(DT);
+        }
+    }
+}
+
+/// RobotExpressive's Walking clip: the scenarios walk on it alone once
+/// started.
+fn walking(loco: &Locomotion) -> &footfall::analysis::ClipAnalysis {
+    loco.played
+        .iter()
+        .find(|a| a.name == "Walking")
+        .expect("RobotExpressive has a Walking clip")
+}
+
 #[test]
 fn a_rolling_foot_the_leg_cannot_reach_lets_go() {
     // RobotExpressive climbing 20°: its trailing foot, still rolling off
@@ -91,52 +132,29 @@ fn a_rolling_foot_the_leg_cannot_reach_lets_go() {
     // the tick the IK cap would hold it back and swings from its
     // footprint, instead of failing to reach (dragged) until its liftoff:
     // 5 ticks in a row in session 5, 1 (the tick it let go after) since.
-    use footfall::{
-        eval::{build, Driver, Scale, DT},
-        solver::{tick, Character, LegPhase},
-    };
+    use footfall::solver::LegPhase;
     let loco = setup("RobotExpressive.glb");
-    let scale = Scale::of(&loco).unwrap();
-    let runs = build(ScenarioName::SlopeUp20, &scale).unwrap();
     let legs = loco.rig.legs.len();
     let mut failed_rolling = 0usize;
     // Per leg: the cycle times at which it went from rolling to flying,
     // and how far its target moved then.
     let mut lets_go: Vec<Vec<(f32, f32)>> = vec![Vec::new(); legs];
-    for run in &runs {
-        let mut ch = Character::new(&loco).unwrap();
-        let mut driver = Driver::new(&run.script, run.ground.as_ref(), run.up);
-        let mut input = driver.input(DT);
-        let mut last: Vec<Option<(LegPhase, glam::Vec3)>> = vec![None; legs];
-        loop {
-            tick(&loco, &mut ch, &input, run.ground.as_ref());
-            for l in 0..legs {
-                let v = &ch.legs[l];
-                if v.phase == LegPhase::Lifting && v.reach_failed {
-                    failed_rolling += 1;
-                }
-                if let Some((LegPhase::Lifting, target)) = last[l] {
-                    if v.phase == LegPhase::Flight {
-                        let jump = (v.base_target - target).length() / loco.leg_length;
-                        lets_go[l].push((v.cycle, jump));
-                    }
-                }
-                last[l] = Some((v.phase, v.base_target));
+    drive(&loco, ScenarioName::SlopeUp20, |ch, last| {
+        for (l, (v, before)) in ch.legs.iter().zip(last).enumerate() {
+            if v.phase == LegPhase::Lifting && v.reach_failed {
+                failed_rolling += 1;
             }
-            if driver.finished() {
-                break;
+            if let Some(b) = before.filter(|b| b.phase == LegPhase::Lifting) {
+                if v.phase == LegPhase::Flight {
+                    let jump = (v.base_target - b.base_target).length() / loco.leg_length;
+                    lets_go[l].push((v.cycle, jump));
+                }
             }
-            input = driver.step(DT);
         }
-    }
+    });
     assert_eq!(failed_rolling, 0, "rolling feet failed to reach");
-    // The walk's own liftoff (the scenario walks on the Walking clip
-    // alone once started); a foot let go takes off earlier.
-    let walking = loco
-        .played
-        .iter()
-        .find(|a| a.name == "Walking")
-        .expect("RobotExpressive has a Walking clip");
+    // The walk's own liftoff; a foot let go takes off earlier.
+    let walking = walking(&loco);
     let mut early = 0;
     for (l, times) in lets_go.iter().enumerate() {
         let liftoff = walking.legs[l].liftoff_time;
@@ -154,58 +172,84 @@ fn a_rolling_foot_the_leg_cannot_reach_lets_go() {
 }
 
 #[test]
+fn a_planted_foot_the_body_walks_out_of_reach_of_lets_go() {
+    // RobotExpressive up stairs and up 35°: its 2-leg-length strides
+    // carry the body out of a trailing foot's reach before the clip lifts
+    // it. The foot lets go (swings from its footprint) instead of being
+    // dragged behind until its lift (8 dragged ticks over the two runs
+    // before; on the stairs one of them skated the foot 14 mm).
+    use footfall::solver::LegPhase;
+    let loco = setup("RobotExpressive.glb");
+    let walking = walking(&loco);
+    let (mut dragged, mut let_go) = (0usize, 0usize);
+    for scenario in [ScenarioName::StairsUp, ScenarioName::SlopeUp35] {
+        drive(&loco, scenario, |ch, last| {
+            for (l, (v, before)) in ch.legs.iter().zip(last).enumerate() {
+                // Planted behind the body: after its stance, before the
+                // walk lifts it.
+                let behind = v.cycle < walking.legs[l].lift_time;
+                if v.phase == LegPhase::Planted && behind && v.reach_failed {
+                    dragged += 1;
+                }
+                // In the air before the walk lifts it: let go.
+                if let Some(b) = before.filter(|b| b.phase == LegPhase::Planted) {
+                    if v.phase == LegPhase::Flight && behind {
+                        let_go += 1;
+                        let jump = (v.base_target - b.base_target).length() / loco.leg_length;
+                        assert!(
+                            jump < 0.1,
+                            "{scenario:?} leg {l}: jumped {jump} leg lengths"
+                        );
+                    }
+                }
+            }
+        });
+    }
+    assert_eq!(dragged, 0, "planted feet dragged behind the body");
+    assert!(
+        let_go > 0,
+        "no planted foot let go: the scenarios no longer strain the stride"
+    );
+}
+
+#[test]
 fn a_toe_under_the_clips_floor_is_turned_out_of_it_not_lifted() {
     // RobotExpressive's Walking swings its toe up to a tenth of a leg
     // under its own floor early in each swing. Lifting the foot out bends
     // its nearly straight knee by tens of degrees (21.5° RMS over those
     // ticks when only lifting was done); turning the foot about its ankle
     // (6° on average) takes the toe out and leaves the knee within 6.4°.
-    use footfall::{
-        eval::{build, Driver, Scale, DT},
-        solver::{tick, Character, LegPhase},
-    };
+    use footfall::solver::LegPhase;
     let loco = setup("RobotExpressive.glb");
     let l = loco.leg_length;
     let floor = loco.rig.ground_height;
-    let scale = Scale::of(&loco).unwrap();
-    let runs = build(ScenarioName::FlatNative, &scale).unwrap();
     let (mut knee_sq, mut foot_sum, mut n) = (0.0f64, 0.0f64, 0usize);
     let mut lowest = f32::INFINITY;
-    for run in &runs {
-        let mut ch = Character::new(&loco).unwrap();
-        let mut driver = Driver::new(&run.script, run.ground.as_ref(), run.up);
-        let mut input = driver.input(DT);
-        loop {
-            tick(&loco, &mut ch, &input, run.ground.as_ref());
-            for (i, leg) in loco.rig.legs.iter().enumerate() {
-                if ch.legs[i].phase != LegPhase::Flight || ch.legs[i].progress < 0.05 {
-                    continue;
-                }
-                let toe = |ms: &footfall::ModelSpace| {
-                    ms.get(leg.toe as usize)
-                        .transform_point3(leg.toe_tip_offset)
-                };
-                if toe(ch.animated_space()).y - floor > -0.03 * l {
-                    continue;
-                }
-                let dev = |j: u16| {
-                    ch.pose.locals()[j as usize]
-                        .rotation
-                        .angle_between(ch.animated().locals()[j as usize].rotation)
-                        .to_degrees() as f64
-                };
-                knee_sq += dev(leg.chain[1]).powi(2);
-                foot_sum += dev(leg.ankle);
-                n += 1;
-                let world = ch.root_position + ch.root_orientation * toe(&ch.model_space);
-                lowest = lowest.min(world.y / l);
+    drive(&loco, ScenarioName::FlatNative, |ch, _| {
+        for (i, leg) in loco.rig.legs.iter().enumerate() {
+            if ch.legs[i].phase != LegPhase::Flight || ch.legs[i].progress < 0.05 {
+                continue;
             }
-            if driver.finished() {
-                break;
+            let toe = |ms: &footfall::ModelSpace| {
+                ms.get(leg.toe as usize)
+                    .transform_point3(leg.toe_tip_offset)
+            };
+            if toe(ch.animated_space()).y - floor > -0.03 * l {
+                continue;
             }
-            input = driver.step(DT);
+            let dev = |j: u16| {
+                ch.pose.locals()[j as usize]
+                    .rotation
+                    .angle_between(ch.animated().locals()[j as usize].rotation)
+                    .to_degrees() as f64
+            };
+            knee_sq += dev(leg.chain[1]).powi(2);
+            foot_sum += dev(leg.ankle);
+            n += 1;
+            let world = ch.root_position + ch.root_orientation * toe(&ch.model_space);
+            lowest = lowest.min(world.y / l);
         }
-    }
+    });
     assert!(n > 20, "only {n} ticks with the toe under the floor");
     let knee = (knee_sq / n as f64).sqrt();
     let foot = foot_sum / n as f64;

@@ -140,6 +140,9 @@ pub struct Character {
     /// Per leg: let go of its footprint before its liftoff, because the
     /// leg could not reach it while the foot rolled off (see `tick`).
     pub(super) released: Vec<bool>,
+    /// Per leg, this tick: it may let go of its footprint early if its
+    /// leg cannot reach it (rolling off, or planted behind the body).
+    pub(super) may_let_go: Vec<bool>,
     /// Per leg: some weight was on a cycle last tick.
     pub(super) cycling: Vec<bool>,
     pub(super) last_velocity: Vec3,
@@ -266,6 +269,7 @@ impl Character {
             wants_step: vec![false; loco.rig.legs.len()],
             step_start: vec![0.0; loco.rig.legs.len()],
             released: vec![false; loco.rig.legs.len()],
+            may_let_go: vec![false; loco.rig.legs.len()],
             cycling: vec![false; loco.rig.legs.len()],
             last_velocity: Vec3::ZERO,
             climb: 0.0,

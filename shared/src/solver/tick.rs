@@ -162,9 +162,18 @@ fn depth_below_ground(ground: &dyn Ground, ends: [Vec3; 2], up: Vec3, probe: f32
 fn leg_phase(view: &LegView, released: bool, t: f32, b: &LegBlend) -> LegPhase {
     match phase_of(t, b) {
         _ if view.parked => LegPhase::Planted,
-        LegPhase::Lifting if released => LegPhase::Flight,
+        _ if released && may_let_go(t, b) => LegPhase::Flight,
         p => p,
     }
+}
+
+/// Whether a foot at cycle time `t` may let go of its footprint before
+/// its liftoff when its leg cannot reach it: while it rolls off, or while
+/// it is still planted but behind the body (after its stance time, before
+/// it lifts; a fast climb walks the body out of reach of a foot before
+/// the clip lifts it). Not before its stance: that foot is still ahead.
+fn may_let_go(t: f32, b: &LegBlend) -> bool {
+    b.cycling && (phase_of(t, b) == LegPhase::Lifting || t < b.lift)
 }
 
 /// One tick's input made safe: non-finite values replaced (by the last
@@ -516,14 +525,14 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
             if b.cycling
                 && !view.parked
                 && view.reach_failed
-                && phase_of(t, &b) == LegPhase::Lifting
+                && may_let_go(t, &b)
                 && !ch.released[l]
             {
                 ch.released[l] = true;
                 view.previous = view.footprint;
                 ch.step_start[l] = t;
             }
-            if !matches!(phase_of(t, &b), LegPhase::Lifting | LegPhase::Flight) || view.parked {
+            if !(may_let_go(t, &b) || phase_of(t, &b) == LegPhase::Flight) || view.parked {
                 ch.released[l] = false;
             }
             if b.cycling && crossed(b.liftoff) && !ch.released[l] {
@@ -549,6 +558,7 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
         }
         let phase = leg_phase(view, ch.released[l], t, &b);
         ch.cycling[l] = b.cycling;
+        ch.may_let_go[l] = may_let_go(t, &b);
         view.cycle = t;
         view.phase = phase;
         // A step begun late (un-parked mid-swing, or let go early) runs
@@ -973,14 +983,15 @@ fn solve_leg(loco: &Locomotion, ch: &mut Character, l: usize, leg: &crate::Leg, 
     // Held back by the displacement cap: the foot is not where the ground
     // wants it.
     let capped = (target - wanted).length() > 1e-4 * (1.0 + wanted.length());
-    // A foot rolling off its footprint that the cap would hold back (the
-    // body has gone on further than the clip's push-off stretches) lets
-    // go now, before it is dragged: its swing starts from the footprint
-    // (where the foot is this tick), over the rest of the swing. (A roll
-    // the leg cannot reach for other reasons lets go on the next tick, in
-    // `tick`.)
+    // A foot rolling off its footprint, or planted behind the body, that
+    // the cap would hold back (the body has gone on further than the
+    // clip's push-off stretches) lets go now, before it is dragged: its
+    // swing starts from the footprint (where the foot is this tick), over
+    // the rest of the swing. (One the leg cannot reach for other reasons
+    // lets go on the next tick, in `tick`.)
     let (target, capped) = if capped
-        && view.phase == LegPhase::Lifting
+        && ch.may_let_go[l]
+        && view.phase != LegPhase::Flight
         && ch.cycling[l]
         && !view.parked
         && !ch.released[l]
