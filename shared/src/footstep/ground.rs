@@ -269,6 +269,9 @@ fn overhang(
         (Some(a), None) => (a, 1.0),
         (None, None) => return None,
     };
+    if !foot.is_finite() {
+        return None;
+    }
     let normal = end.normal.normalize_or(up);
     // The foot along the supported surface, at its own length.
     let along = (foot - normal * foot.dot(normal)).normalize_or_zero() * foot.length();
@@ -559,6 +562,13 @@ mod tests {
         let hit = |z: f32| cast(&step, Vec3::new(0.0, 0.0, z), up, &params());
         let f = overhang(&step, foot, up, hit(0.2), hit(0.7), &params()).expect("resting");
         assert!((f.heel - Vec3::new(0.0, 0.1, 0.2)).length() < 1e-3, "{f:?}");
+        // Bad input rests nowhere.
+        for bad in [Vec3::NAN, Vec3::new(0.0, 0.0, f32::INFINITY), Vec3::ZERO] {
+            assert_eq!(
+                overhang(&step, bad, up, hit(0.2), hit(0.7), &params()),
+                None
+            );
+        }
     }
 
     #[test]
