@@ -9,12 +9,10 @@
 //! them all takes IK and, at touch-down, hip lowering; RobotExpressive's
 //! raw clips put a toe up to 151 mm under their own floor as it rolls
 //! off, and bend its knees backwards past straight in late stance, which
-//! the two-segment IK bends forwards), and RobotExpressive walks
-//! 2-leg-length steps on straight legs with a foot 0.81 leg lengths long:
-//! up a 35° slope its steps outreach the default IK displacement cap, and
-//! going up treads 0.35 leg lengths deep its foot can rest only on its
-//! toe end, the heel over the tread below (float). As in `eval.rs`, the
-//! list can only shrink:
+//! the two-segment IK bends forwards), and RobotExpressive's foot is 0.81
+//! leg lengths long: going up treads 0.35 leg lengths deep it can rest
+//! flat only on its toe end, the heel over the tread below (float). As in
+//! `eval.rs`, the list can only shrink:
 //! `real_models_meet_the_bars_where_they_can` fails once a listed cell
 //! passes.
 
@@ -34,7 +32,6 @@ const MODELS: [&str; 2] = ["Fox.glb", "RobotExpressive.glb"];
 const NOT_YET: &[(&str, &str)] = &[
     ("Fox.glb", "flat_native"),
     ("RobotExpressive.glb", "flat_native"),
-    ("RobotExpressive.glb", "slope_up_35"),
     ("RobotExpressive.glb", "stairs_up"),
 ];
 

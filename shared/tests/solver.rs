@@ -572,3 +572,16 @@ fn the_body_does_not_jump_when_a_foot_lands_a_step_higher() {
         largest / l
     );
 }
+
+#[test]
+fn the_ankle_stands_where_the_rig_puts_it_along_the_foot() {
+    // The built-in biped's heel marker is 0.06 behind its ankle and its toe
+    // tip 0.20 ahead (demo::biped's HEEL, BALL + TIP), both on the sole:
+    // the ankle stands 0.06 / 0.26 of the way from heel to toe, the point
+    // a crest's slope must be under for the foot to lie on it.
+    let (loco, _) = setup("biped");
+    assert_eq!(loco.ankle_along_foot.len(), 2);
+    for a in &loco.ankle_along_foot {
+        assert!((a - 0.06 / 0.26).abs() < 1e-3, "{a}");
+    }
+}

@@ -6,11 +6,14 @@
 //! straddles an edge: when the heel and toe land on different levels the
 //! footprint slides, along the step, onto the level that holds most of
 //! the foot, or onto the other if only that one is walkable or within the
-//! leg's reach from touch-down to liftoff. A foot longer than the level it
-//! lands on (a big robot's on narrow treads) fits neither: it rests where
-//! predicted on the higher of its ends' levels, the rest of it over the
-//! lower ground. When nothing valid is found the footprint falls back
-//! towards where the foot already stands.
+//! leg's reach from touch-down to liftoff. Stepping up over a crest (a
+//! convex edge: the heel on a slope, the toe on the level top) with its
+//! ankle over the slope, the foot instead lies where predicted on the
+//! slope, its toe over the top. A foot
+//! longer than the level it lands on (a big robot's on narrow treads)
+//! fits no level: it rests where predicted on the higher of its ends'
+//! levels, the rest of it over the lower ground. When nothing valid is
+//! found the footprint falls back towards where the foot already stands.
 
 use crate::terrain::{Ground, Hit, Ray};
 use glam::{Quat, Vec3};
@@ -49,6 +52,9 @@ pub struct LegReach {
     pub hip: Vec3,
     pub liftoff_hip: Vec3,
     pub length: f32,
+    /// Where along the foot its ankle stands, 0 at the heel, 1 at the toe
+    /// ([`Locomotion::ankle_along_foot`](crate::solver::Locomotion::ankle_along_foot)).
+    pub ankle: f32,
 }
 
 impl LegReach {
@@ -182,7 +188,8 @@ fn coplanar(a: &Hit, b: &Hit, tol: f32) -> bool {
 
 /// Finds the edge between the heel's and the toe's surface by bisection
 /// and slides the foot fully onto the one that holds more of it, unless
-/// only the other side can be stood on or reached.
+/// only the other side can be stood on or reached (or, stepping up over a
+/// crest, it can lie where predicted on the slope under its ankle).
 #[allow(clippy::too_many_arguments)]
 fn off_edge(
     ground: &dyn Ground,
@@ -222,15 +229,33 @@ fn off_edge(
     let back = -(1.0 - edge + margin);
     let on = edge + margin;
     let sides = if edge >= 0.5 { [back, on] } else { [on, back] };
-    // Each place the foot can go, in order of preference: the side that
-    // holds more of it, the other side, and (a foot longer than the level
-    // it lands on, like a big robot's on stairs whose treads are not half
-    // its length, fits neither) resting where predicted on the higher of
-    // its two ends' levels with the rest over the lower ground, as a
-    // person stands on the ball of the foot on a narrow stair. The first
-    // the leg reaches for its whole stance wins; else the first it reaches
-    // as it lands; else the first.
+    // Each place the foot can go, in order of preference:
+    // - stepping up across a convex edge (a crest: the heel on a slope,
+    //   the toe on the level top past it) with the ankle, where the weight
+    //   comes down, over the slope: lying where predicted on the slope,
+    //   the toe over the top, which a convex edge keeps clear. A foot
+    //   longer than the leg's stride (a big robot's) would otherwise slide
+    //   half its length onto the top, out in front of a body still on the
+    //   slope, and be dragged back by it. (Not stepping down: resting the
+    //   same way on the upper level, toe over the drop, the body follows
+    //   the higher feet, and the fox's hind legs then lost reach down
+    //   stairs, 0 → 1.2 % of ticks; sliding there costs nothing.)
+    // - the side that holds more of it, then the other side;
+    // - (a foot longer than the level it lands on, like a big robot's on
+    //   stairs whose treads are not half its length, fits neither) resting
+    //   where predicted on the higher of its two ends' levels with the rest
+    //   over the lower ground, as a person stands on the ball of the foot
+    //   on a narrow stair.
+    // The first the leg reaches for its whole stance wins; else the first
+    // it reaches as it lands; else the first.
     let mut best: Option<(u8, Footprint)> = None;
+    let rising = matches!((&hh, &th), (Some(a), Some(b)) if (b.point - a.point).dot(up) > 0.0);
+    let ankle_on_slope = edge > reach.map_or(0.5, |r| r.ankle);
+    let on_slope = std::iter::once_with(|| {
+        hh.filter(|_| rising && ankle_on_slope)
+            .and_then(|a| rest_on(ground, foot, up, a, 1.0, p))
+    })
+    .flatten();
     let coplanar_sides = sides.into_iter().filter_map(|shift| {
         let heel2 = heel + foot * shift;
         let (a, b) = (
@@ -239,8 +264,8 @@ fn off_edge(
         );
         coplanar(&a, &b, tol).then(|| footprint(a, b, up))
     });
-    let resting = std::iter::once(()).filter_map(|_| overhang(ground, foot, up, hh, th, p));
-    for fp in coplanar_sides.chain(resting) {
+    let resting = std::iter::once_with(|| overhang(ground, foot, up, hh, th, p)).flatten();
+    for fp in on_slope.chain(coplanar_sides).chain(resting) {
         let score = reach.map_or(2, |r| r.score(fp.heel, up));
         if best.is_none_or(|(s, _)| score > s) {
             best = Some((score, fp));
@@ -269,6 +294,21 @@ fn overhang(
         (Some(a), None) => (a, 1.0),
         (None, None) => return None,
     };
+    rest_on(ground, foot, up, end, toward, p)
+}
+
+/// The footprint flat on the surface at `end` (a hit of the heel's or
+/// the toe's ray), the rest of the foot lying from it `toward` the toe
+/// (+1) or the heel (-1) at its full length, if that rest is clear of the
+/// ground.
+fn rest_on(
+    ground: &dyn Ground,
+    foot: Vec3,
+    up: Vec3,
+    end: Hit,
+    toward: f32,
+    p: &GroundingParams,
+) -> Option<Footprint> {
     if !foot.is_finite() {
         return None;
     }
@@ -455,6 +495,7 @@ mod tests {
             hip: Vec3::new(0.0, 0.9, riser - 0.4),
             liftoff_hip: Vec3::new(0.0, 0.9, riser - 0.4),
             length: 0.3,
+            ankle: 0.25,
         };
         let long = LegReach {
             length: 1.0,
@@ -491,6 +532,7 @@ mod tests {
             hip,
             liftoff_hip: hip,
             length: 1.0,
+            ankle: 0.25,
         };
         let walks_on = LegReach {
             liftoff_hip: Vec3::new(0.0, 0.9, riser + 0.9),
@@ -569,6 +611,74 @@ mod tests {
                 None
             );
         }
+    }
+
+    #[test]
+    fn stepping_up_over_a_crest_the_foot_lies_on_the_slope_under_its_ankle() {
+        // A 35° incline over z 0..3 up to a flat top at y = 3·tan 35°, and a
+        // foot 0.8 long (a big robot's) whose heel lands 0.25 short of the
+        // crest: 0.31 of it is over the slope, the rest over the top.
+        let g = shapes::slope(35.0, 4.0, 3.0).unwrap();
+        let up = Vec3::Y;
+        let r35 = 35f32.to_radians();
+        let top = 3.0 * r35.tan();
+        let ground_at = |z: f32| {
+            g.raycast(&Ray::new(Vec3::new(0.0, 10.0, z), -up, 20.0))
+                .unwrap()
+                .point
+                .y
+        };
+        // A leg that reaches anywhere near, its ankle `ankle` along the foot.
+        let leg = |ankle: f32| LegReach {
+            hip: Vec3::new(0.0, top, 3.0),
+            liftoff_hip: Vec3::new(0.0, top, 3.0),
+            length: 10.0,
+            ankle,
+        };
+        let case = |heel_z: f32, dz: f32, reach: Option<&LegReach>| {
+            let heel = Vec3::new(0.0, ground_at(heel_z), heel_z);
+            let foot = Vec3::new(0.0, 0.0, dz);
+            ground_footprint(&g, heel, foot, up, Vec3::ZERO, reach, &params())
+        };
+        let on_slope = |f: &Footprint| {
+            (f.heel - Vec3::new(0.0, 2.75 * r35.tan(), 2.75)).length() < 1e-3
+                && (f.normal.angle_between(up) - r35).abs() < 1e-3
+        };
+        let flat_on_one = |f: &Footprint| {
+            let h = |p: Vec3| (p.y - ground_at(p.z)).abs();
+            h(f.heel) < 1e-3 && h(f.toe) < 1e-3 && h(f.heel.lerp(f.toe, 0.5)) < 1e-3
+        };
+        // Its ankle over the slope (0.2 along the foot): where predicted,
+        // on the slope, not slid 0.33 of its length onto the top.
+        let (f, how) = case(2.75, 0.8, Some(&leg(0.2)));
+        assert_eq!(how, Grounding::OffEdge);
+        assert!(on_slope(&f), "{f:?}");
+        // Flat on the slope at its full length, the toe over the top: clear
+        // of it, by the slope's rise over the part past the crest.
+        let toe = Vec3::new(
+            0.0,
+            2.75 * r35.tan() + 0.8 * r35.sin(),
+            2.75 + 0.8 * r35.cos(),
+        );
+        assert!((f.toe - toe).length() < 1e-3, "{f:?}");
+        assert!(f.toe.y - top > 0.2, "{f:?}");
+        // Its ankle over the top (0.4; or not known, taken as mid-foot):
+        // the weight comes down on the top, and the foot slides onto it.
+        for reach in [Some(&leg(0.4)), None] {
+            let (f, how) = case(2.75, 0.8, reach);
+            assert_eq!(how, Grounding::OffEdge);
+            assert!(flat_on_one(&f) && (f.heel.y - top).abs() < 1e-3, "{f:?}");
+        }
+        // Only stepping up a convex edge. Stepping down the crest, the foot
+        // slides fully onto one level, as before.
+        let (f, how) = case(3.25, -0.8, Some(&leg(0.2)));
+        assert_eq!(how, Grounding::OffEdge);
+        assert!(flat_on_one(&f) && (f.heel.z - 3.25).abs() > 0.1, "{f:?}");
+        // At the foot of the incline (a concave edge) the level under the
+        // heel runs into the slope: no lying on it, the foot slides.
+        let (f, how) = case(-0.25, 0.8, Some(&leg(0.2)));
+        assert_eq!(how, Grounding::OffEdge);
+        assert!(flat_on_one(&f), "{f:?}");
     }
 
     #[test]

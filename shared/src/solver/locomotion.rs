@@ -40,6 +40,10 @@ pub struct Locomotion {
     /// the hip → tip line as animated (character space, unit): the pole
     /// for a frame in which the leg is straight.
     pub knee_directions: Vec<glam::Vec3>,
+    /// Per leg, where along its foot the ankle stands (0 over the heel, 1
+    /// over the toe tip; rest pose): the point the leg's weight comes down
+    /// on. Stepping up over a crest, the foot lies on the surface under it.
+    pub ankle_along_foot: Vec<f32>,
 }
 
 impl Locomotion {
@@ -103,6 +107,7 @@ impl Locomotion {
             .collect();
         let leg_length = rest_leg_length(&model, &rig);
         let knee_directions = knee_directions(&model, &rig, &analyses);
+        let ankle_along_foot = ankle_along_foot(&model, &rig);
         let hip_height = rest_hip_height(&model, &rig);
         let lateral_stride = motions
             .motions()
@@ -128,6 +133,7 @@ impl Locomotion {
             rules,
             leg_length,
             knee_directions,
+            ankle_along_foot,
             hip_height,
             lateral_stride,
         })
@@ -150,6 +156,32 @@ fn rest_leg_length(model: &Model, rig: &Rig) -> f32 {
         })
         .sum();
     total / rig.legs.len().max(1) as f32
+}
+
+/// Per leg, the ankle's place along the heel → toe tip line in the rest
+/// pose, as a fraction of it (0.5 for a foot with no length).
+fn ankle_along_foot(model: &Model, rig: &Rig) -> Vec<f32> {
+    let sk = &model.skeleton;
+    let mut ms = crate::ModelSpace::new(sk);
+    ms.compute(sk, &sk.rest_pose());
+    rig.legs
+        .iter()
+        .map(|leg| {
+            let ankle = ms.get(leg.ankle as usize);
+            let heel = ankle.transform_point3(leg.heel_offset);
+            let toe = ms
+                .get(leg.toe as usize)
+                .transform_point3(leg.toe_tip_offset);
+            let along = toe - heel;
+            let a = (ankle.transform_point3(glam::Vec3::ZERO) - heel).dot(along)
+                / along.length_squared();
+            if a.is_finite() {
+                a.clamp(0.0, 1.0)
+            } else {
+                0.5
+            }
+        })
+        .collect()
 }
 
 /// Per leg, the mean direction in which the knee stands off the hip → tip

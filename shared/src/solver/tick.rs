@@ -426,6 +426,7 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
                 hip: hip_at(dt_ahead - strike_before),
                 liftoff_hip: hip_at(dt_ahead + liftoff_after),
                 length,
+                ankle: loco.ankle_along_foot[l],
             }
         };
         let view = &mut ch.legs[l];
