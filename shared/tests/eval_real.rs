@@ -254,3 +254,37 @@ fn a_toe_under_the_clips_floor_is_turned_out_of_it_not_lifted() {
     assert!(foot > 2.0, "foot turned by {foot:.2} deg on average");
     assert!(lowest > -0.002, "toe {lowest} leg lengths under the ground");
 }
+
+#[test]
+fn down_ten_stairs_in_one_stride_the_swinging_leg_does_not_fold_shut() {
+    // RobotExpressive strides two leg lengths, down ten stairs a step. On
+    // the line between its footprints the swinging foot stayed high while
+    // the body walked on down under it: it rose to the hips (its ankle
+    // 0.07 leg lengths from the hip), and the folded knee, with no plane
+    // left to keep, turned by up to 135° in a tick. It now follows its
+    // animation down as far as the ground under it lets it (0.47 from the
+    // hip at the closest; pop 40°).
+    use footfall::solver::LegPhase;
+    let loco = setup("RobotExpressive.glb");
+    let l = loco.leg_length;
+    let mut closest = f32::INFINITY;
+    drive(&loco, ScenarioName::StairsDown, |ch, _| {
+        for (i, leg) in loco.rig.legs.iter().enumerate() {
+            if ch.legs[i].phase != LegPhase::Flight {
+                continue;
+            }
+            let at = |j: u16| {
+                ch.model_space
+                    .get(j as usize)
+                    .transform_point3(glam::Vec3::ZERO)
+            };
+            closest = closest.min(at(leg.ankle).distance(at(leg.hip)) / l);
+        }
+    });
+    assert!(
+        closest > 0.3,
+        "swing ankle {closest} leg lengths from the hip"
+    );
+    let m = evaluate(&loco, ScenarioName::StairsDown, Mode::Solver, &mut || 0.0).unwrap();
+    assert!(m.pop_deg < 60.0, "{m:?}");
+}

@@ -27,7 +27,8 @@ use crate::{
     },
     math::{cyclic, cyclic_forward},
     step_path::{
-        bounded_reach, clearance, flight_point, sample_trajectory, FlightEnds, FootInFlight,
+        bounded_reach, clearance, descent_drop, flight_point, sample_trajectory, FlightEnds,
+        FootInFlight,
     },
     terrain::{Ground, Ray},
 };
@@ -629,6 +630,22 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
                     gp.max_step_height,
                 );
                 let on_path = flight_point(&ends, up, shape, s);
+                // Down a long descent the line between the footprints runs
+                // above the body: the foot follows its animation down
+                // instead of rising to the hips (`step_path::descent`).
+                let animated =
+                    root.transform_point3(animated_base(&ch.animated_space, leg, b.foot))
+                        - up * ch.lowering;
+                let on_path = on_path
+                    - up * descent_drop(
+                        ground,
+                        &ends,
+                        on_path,
+                        animated,
+                        up,
+                        gp.max_step_height.max(1e-4),
+                        s,
+                    );
                 // Raise it where the ground under and ahead of the foot
                 // is higher than the path (SPEC 4.3's "better").
                 let ahead = flat(along).normalize_or(flat(foot).normalize_or_zero());

@@ -3,6 +3,8 @@
 
 pub mod arc;
 pub mod clearance;
+pub mod descent;
 
 pub use arc::{flight_point, obstacle_lift, sample_trajectory, FlightEnds};
 pub use clearance::{bounded_reach, clearance, FootInFlight};
+pub use descent::descent_drop;
