@@ -537,11 +537,28 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
             if !(may_let_go(t, &b) || phase_of(t, &b) == LegPhase::Flight) || view.parked {
                 ch.released[l] = false;
             }
-            if b.cycling && crossed(b.liftoff) && !ch.released[l] {
+            let took_off = b.cycling && crossed(b.liftoff) && !ch.released[l];
+            if took_off {
                 view.previous = view.footprint;
                 ch.step_start[l] = b.liftoff;
             }
             let phase = leg_phase(view, ch.released[l], t, &b);
+            // The blend moves the key times: more weight on a cycle that
+            // lifts earlier can carry the liftoff back past the clock,
+            // which then never crosses it. Going from the ground into the
+            // air is the step's start all the same (else the swing starts
+            // from the footprint before, a stride back: a quadruped
+            // speeding up dropped its body by half a leg in one tick),
+            // over the rest of the swing.
+            if b.cycling
+                && !took_off
+                && !ch.released[l]
+                && phase == LegPhase::Flight
+                && view.phase != LegPhase::Flight
+            {
+                view.previous = view.footprint;
+                ch.step_start[l] = t;
+            }
             if matches!(phase, LegPhase::Lifting | LegPhase::Flight) {
                 let ahead = (1.0 - t) * ch.cycle_duration;
                 let (wanted, how) = predict_how(ahead, view.footprint.heel);
