@@ -288,3 +288,33 @@ fn down_ten_stairs_in_one_stride_the_swinging_leg_does_not_fold_shut() {
     let m = evaluate(&loco, ScenarioName::StairsDown, Mode::Solver, &mut || 0.0).unwrap();
     assert!(m.pop_deg < 60.0, "{m:?}");
 }
+
+#[test]
+fn a_foot_that_touches_down_short_of_its_footprint_slides_onto_it() {
+    // The fox's Run puts a front paw down 0.07 of a stride (a third of a
+    // leg) short of where it stands at stance, and slides it on. Its
+    // footprint is where it stands; the paw jumped there in the tick it
+    // touched down, out of the leg's reach, and the body dropped by a third
+    // of a leg to let it. It now slides on over the landing, as the clip's
+    // paw does, and is planted (still) from the moment it is fully down.
+    use footfall::solver::LegPhase;
+    let loco = setup("Fox.glb");
+    let l = loco.leg_length;
+    let (mut jump, mut landings) = (0.0f32, 0usize);
+    drive(&loco, ScenarioName::FlatNative, |ch, last| {
+        for (now, before) in ch.legs.iter().zip(last) {
+            let Some(before) = before else { continue };
+            if now.phase == LegPhase::Landing {
+                landings += usize::from(before.phase == LegPhase::Flight);
+                jump = jump.max(now.base_target.distance(before.base_target) / l);
+            }
+        }
+    });
+    // (At the run's speed a paw covers up to 0.12 leg lengths a tick as it
+    // comes down; the jump added 0.29 to that: 0.41.)
+    assert!(landings > 20, "{landings} landings");
+    assert!(
+        jump < 0.2,
+        "the foot moved {jump} leg lengths in one landing tick"
+    );
+}

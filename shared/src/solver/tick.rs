@@ -689,6 +689,42 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
                 let margin = FLIGHT_MARGIN * loco.leg_length * (std::f32::consts::PI * s).sin();
                 on_path + up * clearance(ground, &probe, up, margin, gp.max_step_height)
             }
+            // Coming down (strike → land), the foot base goes on along the
+            // step shape from where the swing left it and reaches its
+            // footprint as the foot is fully down. The shape ends at the
+            // footprint only when the clip's foot stands still once down:
+            // the fox's Run touches a front paw down a third of a leg short
+            // of where it stands and slides it on, and pinning the base to
+            // the footprint at the strike made the foot jump there out of
+            // the leg's reach (the body dropped a third of a leg). Raised
+            // like a swinging foot where the ground needs it, with no
+            // margin (it is touching down).
+            LegPhase::Landing if b.land - b.strike > 1e-4 => {
+                let u = ((t - b.strike) / (b.land - b.strike)).clamp(0.0, 1.0);
+                let ends = FlightEnds {
+                    from: view.previous.heel,
+                    from_normal: view.previous.normal,
+                    to: view.footprint.heel,
+                    to_normal: view.footprint.normal,
+                };
+                let mut shape = trajectory(loco, &ch.weights, l, t);
+                shape.y = shape.y.max(0.0);
+                let on_path = flight_point(&ends, up, shape, 1.0)
+                    .lerp(view.footprint.heel, smoothstep(0.0, 1.0, u));
+                let flat = |v: Vec3| v - up * v.dot(up);
+                let (probe_base, turned, hang) =
+                    flight_extent(&ch.animated_space, leg, b.foot, Quat::IDENTITY);
+                let probe = FootInFlight {
+                    base: on_path + turn * (orientation * probe_base),
+                    foot: turn * (orientation * turned),
+                    ahead: flat(view.footprint.heel - view.previous.heel)
+                        .normalize_or(flat(foot).normalize_or_zero()),
+                    hang,
+                    min_reach_ahead: 0.0,
+                    look_ahead: 0.0,
+                };
+                on_path + up * clearance(ground, &probe, up, 0.0, gp.max_step_height)
+            }
             _ => view.footprint.heel,
         };
     }
