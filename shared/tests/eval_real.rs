@@ -5,8 +5,10 @@
 //! issue 4 gives their figures and why. In short: fidelity on flat ground
 //! is held back by the clips themselves (the Fox's four paws slide back at
 //! speeds that differ by up to ±20 % even after the body's surge, and its
-//! Run lands a hind paw at 0.95 of its stride and slides on, so planting
-//! them all takes IK and, at touch-down, hip lowering; RobotExpressive's
+//! Walk curls its front paws' toes under its floor early in the swing, so
+//! planting and clearing them takes IK: in the swing, a nearly straight
+//! foreleg bends at the elbow by tens of degrees to lift a paw by a few
+//! hundredths of a leg; RobotExpressive's
 //! raw clips put a toe up to 151 mm under their own floor as it rolls
 //! off, and bend its knees backwards past straight in late stance, which
 //! the two-segment IK bends forwards), and RobotExpressive's foot is 0.81
