@@ -10,8 +10,8 @@
 //! foreleg bends at the elbow by tens of degrees to lift a paw by a few
 //! hundredths of a leg; RobotExpressive's
 //! raw clips put a toe up to 151 mm under their own floor as it rolls
-//! off, and bend its knees backwards past straight in late stance, which
-//! the two-segment IK bends forwards), and RobotExpressive's foot is 0.81
+//! off, which the IK raises the foot by at its nearly straight knee), and
+//! RobotExpressive's foot is 0.81
 //! leg lengths long: going up treads 0.35 leg lengths deep it can rest
 //! flat only on its toe end, the heel over the tread below (float). As in
 //! `eval.rs`, the list can only shrink:
@@ -319,4 +319,49 @@ fn a_foot_that_touches_down_short_of_its_footprint_slides_onto_it() {
         jump < 0.2,
         "the foot moved {jump} leg lengths in one landing tick"
     );
+}
+
+#[test]
+fn a_knee_the_clip_bends_backwards_is_solved_bent_backwards() {
+    // RobotExpressive's Walking bends each knee backwards past straight,
+    // by up to 26°, through most of its late stance. Solved towards the
+    // pole (forwards) as it was, the knee was off the clip by twice that
+    // (52° at worst; 39.4° RMS over the 45 ticks it is bent backwards by
+    // more than 0.05 leg), the largest single part of the clip's fidelity
+    // figure. The knee now turns round to the clip's side: bent backwards
+    // in all 45, 7.2° RMS.
+    let loco = setup("RobotExpressive.glb");
+    let l = loco.leg_length;
+    let (mut back, mut followed, mut knee_sq) = (0usize, 0usize, 0.0f64);
+    drive(&loco, ScenarioName::FlatNative, |ch, _| {
+        for (i, leg) in loco.rig.legs.iter().enumerate() {
+            // The knee's offset from the hip → ankle line, along the
+            // rig's knee direction (+ forwards).
+            let offset = |ms: &footfall::ModelSpace| {
+                let p = |j: u16| ms.get(j as usize).transform_point3(glam::Vec3::ZERO);
+                let (h, k, a) = (p(leg.chain[0]), p(leg.chain[1]), p(leg.chain[2]));
+                let line = (a - h).normalize();
+                let off = (k - h) - line * (k - h).dot(line);
+                off.dot(loco.knee_directions[i]) / l
+            };
+            if offset(ch.animated_space()) > -0.05 {
+                continue;
+            }
+            back += 1;
+            if offset(&ch.model_space) < 0.0 {
+                followed += 1;
+            }
+            let j = leg.chain[1] as usize;
+            let dev = ch.pose.locals()[j]
+                .rotation
+                .angle_between(ch.animated().locals()[j].rotation)
+                .to_degrees() as f64;
+            knee_sq += dev * dev;
+        }
+    });
+    assert!(back > 20, "only {back} ticks with a knee bent backwards");
+    let share = followed as f64 / back as f64;
+    let knee = (knee_sq / back as f64).sqrt();
+    assert!(share > 0.8, "{followed} of {back} ticks bent backwards too");
+    assert!(knee < 10.0, "knee RMS {knee:.2} deg over {back} ticks");
 }

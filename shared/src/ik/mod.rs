@@ -12,4 +12,4 @@ pub use caps::{cap_displacement, cap_rotation};
 pub use chain::{solve_chain, ChainSolution};
 pub use foot_pitch::pitch_out_of_floor;
 pub use hips::{hip_lowering, Reach};
-pub use two_bone::{solve_two_bone, TwoBone, TwoBoneSolution};
+pub use two_bone::{solve_two_bone, solve_two_bone_sided, KneeSide, TwoBone, TwoBoneSolution};

@@ -40,11 +40,47 @@ const MAX_EXTENSION: f32 = 0.999;
 /// animated leg counts as (nearly) straight.
 const STRAIGHT: f32 = 0.035;
 
+/// Which side of its leg a knee bends to, carried from one tick to the
+/// next by [`solve_two_bone_sided`]: 0 towards the pole, 1 the other way,
+/// as a clip that bends the knee backwards past straight has it
+/// (RobotExpressive's Walking does, by up to 26°, through most of its late
+/// stance). In between, the knee plane is part way round the leg.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct KneeSide {
+    pub back: f32,
+}
+
+/// A knee the clip bends backwards stays on that side only while the
+/// solve folds the leg no more than this much further at the hip than
+/// the clip does (radians, 5°): a knee that must fold well past the clip's
+/// goes the way the pole says (folded far backwards, no leg looks right).
+const FOLD_BACK_MARGIN: f32 = 0.087;
+
 /// Solves the leg for `target`. `pole` (a point) matters only when the
 /// animated leg is (nearly) straight, so its knee plane is undefined or
 /// noise: the knee then bends towards `pole` (e.g. a point in front of a
-/// human knee).
+/// human knee). A knee the clip bends backwards is solved bent towards
+/// the pole (stateless: see [`solve_two_bone_sided`] for one that follows
+/// the clip there).
 pub fn solve_two_bone(leg: &TwoBone, target: Vec3, pole: Vec3) -> TwoBoneSolution {
+    solve_two_bone_sided(leg, target, pole, &mut KneeSide::default(), 0.0)
+}
+
+/// [`solve_two_bone`] for a knee the clip may bend backwards past
+/// straight: the knee follows the clip to that side, and back, turning its
+/// plane about the hip → ankle line so that the knee moves no more than
+/// `max_move` (same units as the positions) per call. A nearly straight
+/// solved leg turns over at once (its knee barely moves); a bent one
+/// swings round over a few ticks instead of flipping (a knee bent 25°
+/// jumping to the other side would move a fifth of a leg in one tick).
+/// `knee_side` is the leg's state, updated.
+pub fn solve_two_bone_sided(
+    leg: &TwoBone,
+    target: Vec3,
+    pole: Vec3,
+    knee_side: &mut KneeSide,
+    max_move: f32,
+) -> TwoBoneSolution {
     let TwoBone {
         hip: a,
         knee: b,
@@ -84,11 +120,12 @@ pub fn solve_two_bone(leg: &TwoBone, target: Vec3, pole: Vec3) -> TwoBoneSolutio
     let anim = ac.cross(ab);
     let full = (ac.length() * l1 * STRAIGHT.sin()).max(1e-12);
     let towards = ac.cross(pole - a).normalize_or_zero();
-    // A knee bent to the far side of the pole (a hyper-extended knee, as
-    // clips often have for a frame or two around full stretch) is a
-    // straight leg too: the solve bends it the way the pole says, never
-    // backwards.
-    let w = if anim.dot(towards) < 0.0 {
+    // A knee bent to the far side of the pole (a hyper-extended knee) is
+    // solved on the pole's side here, as a straight leg is; whether it
+    // then turns round to the side the clip bends it is `side`'s business
+    // below.
+    let backwards = anim.dot(towards) < 0.0;
+    let w = if backwards {
         1.0
     } else {
         (1.0 - anim.length() / full).clamp(0.0, 1.0)
@@ -116,8 +153,38 @@ pub fn solve_two_bone(leg: &TwoBone, target: Vec3, pole: Vec3) -> TwoBoneSolutio
         (l1 + d - l2) * (l1 + d + l2) / (2.0 * l1 * d),
     );
 
+    // The side: towards where the clip bends the knee (backwards only
+    // when clearly so: within STRAIGHT of straight the plane is noise),
+    // by at most `max_move` of knee travel. Turning the plane half way
+    // round the hip → ankle line carries the solved knee π·r, r its
+    // distance from that line.
+    let hip_anim = ab.angle_between(ac);
+    let wanted_side =
+        if backwards && anim.length() >= full && hip_want <= hip_anim + FOLD_BACK_MARGIN {
+            1.0
+        } else {
+            0.0
+        };
+    let sweep = std::f32::consts::PI * l1 * hip_want.sin();
+    let step = if sweep <= max_move {
+        1.0
+    } else {
+        max_move.max(0.0) / sweep
+    };
+    let back = if knee_side.back.is_finite() {
+        knee_side.back.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    knee_side.back = back + (wanted_side - back).clamp(-step, step);
+    let n = if knee_side.back > 0.0 {
+        Quat::from_axis_angle(dir_ac, std::f32::consts::PI * knee_side.back) * n
+    } else {
+        n
+    };
+
     // The solved leg: the plane swung with the hip→ankle line onto the
-    // target, the knee in it on the same side as animated.
+    // target, the knee in it on the side the plane's normal says.
     let dir_t = (target - a).normalize_or(dir_ac);
     let n_t = crate::math::rotation_arc(dir_ac, dir_t) * n;
     let side = n_t.cross(dir_t);
@@ -301,6 +368,106 @@ mod tests {
             "knee bends forward: {}",
             r.knee
         );
+    }
+
+    /// A leg whose knee the clip bends 20° backwards past straight (the
+    /// pole is in front, +Z).
+    fn hyper_extended() -> TwoBone {
+        let (l1, half) = (0.45f32, 10f32.to_radians());
+        TwoBone {
+            hip: Vec3::new(0.0, 1.0, 0.0),
+            knee: Vec3::new(0.0, 1.0 - l1 * half.cos(), -l1 * half.sin()),
+            ankle: Vec3::new(0.0, 1.0 - 2.0 * l1 * half.cos(), 0.0),
+        }
+    }
+
+    #[test]
+    fn a_knee_the_clip_bends_backwards_is_followed_there() {
+        let l = hyper_extended();
+        let pole = l.knee + Vec3::Z;
+        // Stateless: solved on the pole's side, though the ankle is
+        // already where it is wanted.
+        let r = apply(&l, &solve_two_bone(&l, l.ankle, pole));
+        assert!(r.knee.z > 0.05, "bent forwards: {}", r.knee);
+        // With a side that may turn at once: the clip's pose, untouched.
+        let mut side = KneeSide::default();
+        let s = solve_two_bone_sided(&l, l.ankle, pole, &mut side, f32::INFINITY);
+        assert_eq!(side.back, 1.0);
+        assert!(s.hip.angle_between(Quat::IDENTITY) < 1e-3, "{:?}", s.hip);
+        assert!(s.knee.angle_between(Quat::IDENTITY) < 1e-3, "{:?}", s.knee);
+        // A little nearer (the hip folds 3.3° further): still bent
+        // backwards, in the clip's plane.
+        let target = l.ankle + Vec3::new(0.0, 0.01, 0.0);
+        let r = apply(
+            &l,
+            &solve_two_bone_sided(&l, target, pole, &mut side, f32::INFINITY),
+        );
+        assert!((r.ankle - target).length() < 1e-4);
+        assert!(r.knee.z < l.knee.z && r.knee.x.abs() < 1e-5, "{}", r.knee);
+        // Back the other way, the knee is bent forwards again (a
+        // straight leg's noise is not a reason to bend backwards).
+        let forwards = TwoBone {
+            knee: Vec3::new(0.0, l.knee.y, -l.knee.z),
+            ..l
+        };
+        solve_two_bone_sided(&forwards, l.ankle, pole, &mut side, f32::INFINITY);
+        assert_eq!(side.back, 0.0);
+    }
+
+    #[test]
+    fn a_bent_knee_turns_over_no_faster_than_allowed() {
+        let l = hyper_extended();
+        let pole = l.knee + Vec3::Z;
+        let mut side = KneeSide::default();
+        let step = 0.02;
+        let mut knee = apply(&l, &solve_two_bone(&l, l.ankle, pole)).knee;
+        let mut calls = 0;
+        while side.back < 1.0 {
+            let s = solve_two_bone_sided(&l, l.ankle, pole, &mut side, step);
+            let r = apply(&l, &s);
+            assert!(
+                (r.ankle - l.ankle).length() < 1e-4,
+                "off target: {}",
+                r.ankle
+            );
+            let moved = r.knee.distance(knee);
+            assert!(moved <= step * 1.001, "knee moved {moved} in one call");
+            knee = r.knee;
+            calls += 1;
+            assert!(calls < 100, "never got there: {side:?}");
+        }
+        // Half way round a circle of radius 0.45 sin 10° takes
+        // π · 0.078 / 0.02 ≈ 12.3 calls.
+        assert_eq!(calls, 13);
+        assert!(knee.distance(l.knee) < 1e-4, "{knee} vs {}", l.knee);
+    }
+
+    #[test]
+    fn a_knee_folding_well_past_the_clips_bends_towards_the_pole() {
+        let l = hyper_extended();
+        let pole = l.knee + Vec3::Z;
+        let mut side = KneeSide { back: 1.0 };
+        // The ankle raised a fifth of the leg: the hip folds ~30° more.
+        let target = l.ankle + Vec3::new(0.0, 0.2, 0.0);
+        let r = apply(
+            &l,
+            &solve_two_bone_sided(&l, target, pole, &mut side, f32::INFINITY),
+        );
+        assert_eq!(side.back, 0.0);
+        assert!((r.ankle - target).length() < 1e-4);
+        assert!(r.knee.z > 0.1, "bent forwards: {}", r.knee);
+        // Nor does a knee only a hair past straight (within STRAIGHT).
+        let hair = TwoBone {
+            knee: Vec3::new(0.0, l.knee.y, -0.005),
+            ..l
+        };
+        let mut side = KneeSide::default();
+        solve_two_bone_sided(&hair, hair.ankle, pole, &mut side, f32::INFINITY);
+        assert_eq!(side.back, 0.0);
+        // A state that is not a number is read as the pole's side.
+        let mut side = KneeSide { back: f32::NAN };
+        solve_two_bone_sided(&l, l.ankle, pole, &mut side, 0.0);
+        assert_eq!(side.back, 0.0);
     }
 
     #[test]

@@ -123,6 +123,9 @@ pub struct Character {
     pub(super) leg_foot: Vec<Vec3>,
     /// Per leg: its length along the chain in this tick's animated pose.
     pub(super) chain_length: Vec<f32>,
+    /// Per two-segment leg, the side its knee bends to (kept between
+    /// ticks: a knee the clip bends backwards turns round over a few).
+    pub(super) knee_side: Vec<crate::ik::KneeSide>,
     /// Per leg, this tick's foot turn to the ground and ankle goal (world).
     pub(super) foot_turn: Vec<Quat>,
     pub(super) ankle_goal: Vec<Vec3>,
@@ -261,6 +264,7 @@ impl Character {
             chain_new: vec![Vec3::ZERO; longest],
             leg_foot: vec![Vec3::Z; loco.rig.legs.len()],
             chain_length: vec![0.0; loco.rig.legs.len()],
+            knee_side: vec![Default::default(); loco.rig.legs.len()],
             feet: vec![Vec3::ZERO; loco.rig.legs.len()],
             foot_turn: vec![Quat::IDENTITY; loco.rig.legs.len()],
             foot_pitch: vec![Quat::IDENTITY; loco.rig.legs.len()],

@@ -22,8 +22,8 @@ use crate::{
     body::{ground_normal, hug_rotation, lean_rotation},
     footstep::{ground_footprint, predict_footprint, Grounding, GroundingParams, LegReach, Motion},
     ik::{
-        cap_displacement, hip_lowering, pitch_out_of_floor, solve_chain, solve_two_bone, Reach,
-        TwoBone,
+        cap_displacement, hip_lowering, pitch_out_of_floor, solve_chain, solve_two_bone_sided,
+        Reach, TwoBone,
     },
     math::{cyclic, cyclic_forward},
     step_path::{
@@ -68,6 +68,9 @@ const PITCH_FADE: f32 = 0.05;
 const LOWERING_RELAX: f32 = 0.15;
 /// A leg may not straighten beyond this fraction of its length.
 const MAX_EXTENSION: f32 = 0.999;
+/// Fastest a knee moves (leg lengths per second) turning round to the
+/// side the clip bends it (`ik::two_bone::KneeSide`).
+const KNEE_SWING_SPEED: f32 = 6.0;
 
 /// Key times of one leg blended over the weighted cycles (relative to
 /// stance), plus what the stages need from the analyses.
@@ -849,6 +852,7 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
             body,
             ground,
             probe: gp.max_step_height.max(1e-4),
+            knee_move: KNEE_SWING_SPEED * loco.leg_length * dt,
         };
         solve_leg(loco, ch, l, leg, &at);
     }
@@ -1007,6 +1011,9 @@ struct Placement<'g> {
     /// The ground, and how far above a foot end to probe it from.
     ground: &'g dyn Ground,
     probe: f32,
+    /// How far a knee may move this tick turning round to the side the
+    /// clip bends it.
+    knee_move: f32,
 }
 
 fn solve_leg(loco: &Locomotion, ch: &mut Character, l: usize, leg: &crate::Leg, at: &Placement) {
@@ -1017,6 +1024,7 @@ fn solve_leg(loco: &Locomotion, ch: &mut Character, l: usize, leg: &crate::Leg, 
         body,
         ground: terrain,
         probe,
+        knee_move,
     } = *at;
     let sk = &loco.model.skeleton;
     let ms = &ch.animated_space;
@@ -1126,7 +1134,7 @@ fn solve_leg(loco: &Locomotion, ch: &mut Character, l: usize, leg: &crate::Leg, 
         (tip_target, target)
     };
     let clamped = if m == 3 {
-        let s = solve_two_bone(
+        let s = solve_two_bone_sided(
             &TwoBone {
                 hip: ch.chain_pos[0],
                 knee: ch.chain_pos[1],
@@ -1134,6 +1142,8 @@ fn solve_leg(loco: &Locomotion, ch: &mut Character, l: usize, leg: &crate::Leg, 
             },
             tip_target,
             ch.chain_pos[1] + loco.knee_directions[l] * loco.leg_length,
+            &mut ch.knee_side[l],
+            knee_move,
         );
         ch.chain_rot[0] = s.hip;
         ch.chain_rot[1] = s.knee * s.hip;
