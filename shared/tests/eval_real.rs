@@ -10,7 +10,8 @@
 //! foreleg bends at the elbow by tens of degrees to lift a paw by a few
 //! hundredths of a leg; RobotExpressive's
 //! raw clips put a toe up to 151 mm under their own floor as it rolls
-//! off, which the IK raises the foot by at its nearly straight knee), and
+//! off, which near liftoff the IK raises the foot by at its nearly
+//! straight knee), and
 //! RobotExpressive's foot is 0.81
 //! leg lengths long: going up treads 0.35 leg lengths deep it can rest
 //! flat only on its toe end, the heel over the tread below (float). As in
@@ -112,6 +113,15 @@ fn drive(
             input = driver.step(DT);
         }
     }
+}
+
+/// How far (degrees) joint `j`'s local rotation is from the clip's.
+fn off_the_clip_deg(ch: &footfall::solver::Character, j: u16) -> f64 {
+    let j = j as usize;
+    ch.pose.locals()[j]
+        .rotation
+        .angle_between(ch.animated().locals()[j].rotation)
+        .to_degrees() as f64
 }
 
 /// RobotExpressive's Walking clip: the scenarios walk on it alone once
@@ -351,12 +361,7 @@ fn a_knee_the_clip_bends_backwards_is_solved_bent_backwards() {
             if offset(&ch.model_space) < 0.0 {
                 followed += 1;
             }
-            let j = leg.chain[1] as usize;
-            let dev = ch.pose.locals()[j]
-                .rotation
-                .angle_between(ch.animated().locals()[j].rotation)
-                .to_degrees() as f64;
-            knee_sq += dev * dev;
+            knee_sq += off_the_clip_deg(ch, leg.chain[1]).powi(2);
         }
     });
     assert!(back > 20, "only {back} ticks with a knee bent backwards");
@@ -364,4 +369,55 @@ fn a_knee_the_clip_bends_backwards_is_solved_bent_backwards() {
     let knee = (knee_sq / back as f64).sqrt();
     assert!(share > 0.8, "{followed} of {back} ticks bent backwards too");
     assert!(knee < 10.0, "knee RMS {knee:.2} deg over {back} ticks");
+}
+
+#[test]
+fn a_toe_pushed_under_the_floor_as_the_foot_rolls_off_is_turned_out_and_stays_put() {
+    // RobotExpressive's Walking rolls each foot off about a point behind
+    // its toe tip, pushing the tip up to 0.08 leg under its floor. Raising
+    // the foot out of the floor bent the nearly straight knee (23.5° RMS
+    // over the 76 rolling ticks with the tip 0.03 leg or more under); the
+    // foot is turned out of it instead over the first half of the roll
+    // (12.7°), and set on its footprint by the turned base, so the tip it
+    // rolls on neither sinks, nor floats, nor slides (turned about the
+    // ankle and set by the clip's base, it floated 0.04 leg up and 0.04
+    // forward).
+    use footfall::solver::LegPhase;
+    let loco = setup("RobotExpressive.glb");
+    let l = loco.leg_length;
+    let floor = loco.rig.ground_height;
+    let (mut knee_sq, mut n) = (0.0f64, 0usize);
+    let (mut lowest, mut highest, mut slide) = (f32::INFINITY, f32::NEG_INFINITY, 0.0f32);
+    let mut start: Vec<Option<glam::Vec3>> = vec![None; loco.rig.legs.len()];
+    drive(&loco, ScenarioName::FlatNative, |ch, _| {
+        for (i, leg) in loco.rig.legs.iter().enumerate() {
+            let toe = |ms: &footfall::ModelSpace| {
+                ms.get(leg.toe as usize)
+                    .transform_point3(leg.toe_tip_offset)
+            };
+            if ch.legs[i].phase != LegPhase::Lifting {
+                start[i] = None;
+                continue;
+            }
+            let world = ch.root_position + ch.root_orientation * toe(&ch.model_space);
+            let first = *start[i].get_or_insert(world);
+            slide = slide.max(glam::Vec2::new(world.x - first.x, world.z - first.z).length() / l);
+            if toe(ch.animated_space()).y - floor > -0.03 * l {
+                continue;
+            }
+            knee_sq += off_the_clip_deg(ch, leg.chain[1]).powi(2);
+            n += 1;
+            lowest = lowest.min(world.y / l);
+            highest = highest.max(world.y / l);
+        }
+    });
+    assert!(
+        n > 20,
+        "only {n} rolling ticks with the toe under the floor"
+    );
+    let knee = (knee_sq / n as f64).sqrt();
+    assert!(knee < 16.0, "knee RMS {knee:.2} deg over {n} ticks");
+    assert!(lowest > -0.002, "toe {lowest} leg lengths under the ground");
+    assert!(highest < 0.005, "toe {highest} leg lengths over the ground");
+    assert!(slide < 0.01, "toe slid {slide} leg lengths while rolling");
 }

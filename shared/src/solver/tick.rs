@@ -64,6 +64,9 @@ const FLIGHT_MARGIN: f32 = 0.01;
 /// floor fades in after liftoff (and out before the strike), so the foot
 /// does not flip as it leaves the ground.
 const PITCH_FADE: f32 = 0.05;
+/// Fraction of a roll-off (lift → liftoff), at its end, over which the
+/// foot's turn out of the clip's floor fades out.
+const ROLL_PITCH_FADE: f32 = 0.5;
 /// Time constant (s) with which lowered hips come back up.
 const LOWERING_RELAX: f32 = 0.15;
 /// A leg may not straighten beyond this fraction of its length.
@@ -604,10 +607,29 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
         // floor is turned out of it about the ankle (the smallest change
         // that does), within what the tilt to the ground leaves of the max
         // foot rotation; what is still under is raised (the clearance).
-        // Not on the ground: there a turn about the ankle would slide the
-        // end that touches. So the turn fades in after liftoff and out
-        // before the strike.
-        let pitch = if phase != LegPhase::Flight {
+        // The turn fades in after liftoff and out before the strike, so
+        // the foot does not flip as it leaves or meets the ground.
+        // Rolling off (lift → liftoff) too: clips roll the foot about a
+        // point behind the toe tip and push the tip through the floor
+        // (RobotExpressive's by up to 0.08 leg), and raising the foot out
+        // bends a nearly straight knee by tens of degrees. Turned, the
+        // foot is set on its footprint by its turned base (below), so the
+        // end that touches stays where it touches: the turn rolls the foot
+        // about it instead of sliding it. Faded out over the second half
+        // of the roll (held to liftoff, the pinned toe pulls the ankle
+        // back out of the leg's reach as the body walks on).
+        let fade = match phase {
+            LegPhase::Flight => {
+                let s = view.progress;
+                smoothstep(0.0, PITCH_FADE, s) * (1.0 - smoothstep(1.0 - PITCH_FADE, 1.0, s))
+            }
+            LegPhase::Lifting if b.liftoff - b.lift > 1e-4 => {
+                let u = ((t - b.lift) / (b.liftoff - b.lift)).clamp(0.0, 1.0);
+                1.0 - smoothstep(1.0 - ROLL_PITCH_FADE, 1.0, u)
+            }
+            _ => 0.0,
+        };
+        let pitch = if fade <= 0.0 {
             Quat::IDENTITY
         } else {
             let ms = &ch.animated_space;
@@ -618,9 +640,6 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
                 .transform_point3(leg.toe_tip_offset);
             let tilt = (turn * up).angle_between(up);
             let room = loco.params.max_foot_rotation_deg.to_radians() - tilt;
-            let s = view.progress;
-            let fade =
-                smoothstep(0.0, PITCH_FADE, s) * (1.0 - smoothstep(1.0 - PITCH_FADE, 1.0, s));
             Quat::IDENTITY.slerp(
                 pitch_out_of_floor(ankle, heel, toe, loco.rig.ground_height, room),
                 fade,
@@ -793,7 +812,15 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
         // Where the ankle must go (world): the foot base on its target,
         // the foot turned to the ground about it.
         let turn = ch.foot_turn[l];
-        let base = animated_base(ms, leg, ch.leg_foot[l]);
+        // A rolling foot goes on its footprint as turned out of the floor
+        // (the end it rolls on stays put); a swinging one's path is the
+        // clip's base, and its turn is in the clearance.
+        let pitch = ch.foot_pitch[l];
+        let base = if ch.legs[l].phase == LegPhase::Lifting {
+            pitched_base(ms, leg, ch.leg_foot[l], ankle, pitch)
+        } else {
+            animated_base(ms, leg, ch.leg_foot[l])
+        };
         let goal = ch.legs[l].base_target + turn * (orientation * (ankle - base));
         // Last guard: neither end of the foot below the ground. Clips often
         // roll the foot about a point behind the toe tip, pushing the tip
@@ -804,7 +831,6 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
         let toe_a = ms
             .get(leg.toe as usize)
             .transform_point3(leg.toe_tip_offset);
-        let pitch = ch.foot_pitch[l];
         let ends = [heel_a, toe_a].map(|end| goal + turn * (orientation * (pitch * (end - ankle))));
         let sink = depth_below_ground(ground, ends, up, gp.max_step_height.max(1e-4));
         let goal = goal + up * sink.clamp(0.0, GUARD_MAX * loco.leg_length);
@@ -913,13 +939,36 @@ fn climb_slope(feet: &[Vec3], up: Vec3, velocity: Vec3, min_spread: f32) -> f32 
 /// the toe is, so it stays put through the roll as the analysis found.
 /// `foot` is the blended heel → toe vector at stance (character space).
 fn animated_base(ms: &crate::ModelSpace, leg: &crate::Leg, foot: Vec3) -> Vec3 {
+    base_of(ms, leg, foot, |p| p)
+}
+
+/// [`animated_base`] of the foot turned by `pitch` about its `ankle`
+/// (the balance stays the clip's).
+fn pitched_base(
+    ms: &crate::ModelSpace,
+    leg: &crate::Leg,
+    foot: Vec3,
+    ankle: Vec3,
+    pitch: Quat,
+) -> Vec3 {
+    base_of(ms, leg, foot, |p| ankle + pitch * (p - ankle))
+}
+
+/// The base of the animated foot with its ends moved by `turn`, weighed
+/// by the balance of the ends as animated.
+fn base_of(
+    ms: &crate::ModelSpace,
+    leg: &crate::Leg,
+    foot: Vec3,
+    turn: impl Fn(Vec3) -> Vec3,
+) -> Vec3 {
     let heel = ms.get(leg.ankle as usize).transform_point3(leg.heel_offset);
     let toe = ms
         .get(leg.toe as usize)
         .transform_point3(leg.toe_tip_offset);
     let k = crate::analysis::AnalysisOptions::default().balance_sharpness;
     let b = crate::analysis::footbase::balance(heel, toe, leg.foot_length, k);
-    crate::analysis::footbase::base(heel, toe, foot, b)
+    crate::analysis::footbase::base(turn(heel), turn(toe), foot, b)
 }
 
 /// The foot turned to the ground (world space): tilted from up to the
