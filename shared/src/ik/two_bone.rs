@@ -7,6 +7,10 @@
 //! whole leg about the hip so the ankle lands on the target. Whatever
 //! twist and knee direction the animator gave survive, only rotated by
 //! that final swing (Holden, "Simple Two Joint IK"; Johansen 2009 §6).
+//!
+//! A knee the clip bends backwards past straight has a plane on the far
+//! side of the pole; [`solve_two_bone_sided`] follows it there, turning
+//! the plane round over a few calls, with the side kept in [`KneeSide`].
 
 use glam::{Quat, Vec3};
 
@@ -122,8 +126,8 @@ pub fn solve_two_bone_sided(
     let towards = ac.cross(pole - a).normalize_or_zero();
     // A knee bent to the far side of the pole (a hyper-extended knee) is
     // solved on the pole's side here, as a straight leg is; whether it
-    // then turns round to the side the clip bends it is `side`'s business
-    // below.
+    // then turns round to the side the clip bends it is `knee_side`'s
+    // business below.
     let backwards = anim.dot(towards) < 0.0;
     let w = if backwards {
         1.0
