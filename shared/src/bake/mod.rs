@@ -7,13 +7,13 @@
 //! that carries its world motion, one animation with every joint's solved
 //! local rotation (and translation or scale where they move) at the frame
 //! rate, and the scenario's ground as a mesh of its own in the same world
-//! frame, drawn from [`Ground::tessellate`](crate::terrain::Ground::tessellate)
+//! frame, drawn from [`Ground::tessellate`]
 //! within [`TERRAIN_TOLERANCE`] of the surface the solver raycast, so feet
 //! planted by the solver stand on what the file shows.
 //!
 //! In order: [`record`] runs the scenario as eval does (same runs, driver
 //! and tick at 60 fps; see [`Options::tick`]), [`assemble`] builds the
-//! [`Model`], [`export`](crate::export) writes it. Pure and deterministic:
+//! [`Model`], [`export`] writes it. Pure and deterministic:
 //! the same character and options give the same bytes, and no clock is
 //! read.
 //!

@@ -18,10 +18,10 @@
 //! quaternion product and one vector rotation per joint. On the coarse
 //! grid (most of the evaluations) not even the `sin_cos`: the grid's
 //! scales are evenly spaced, so each joint's turn at the next grid scale
-//! is its turn at this one times a fixed step rotation (see [`Grid`]);
+//! is its turn at this one times a fixed step rotation (see `Grid`);
 //! and within a grid cell, where the refinement evaluates, a turn is the
 //! cell end's turn times a rotation by less than a sixteenth of a turn,
-//! whose sine and cosine a short polynomial gives (see [`small_turn`]).
+//! whose sine and cosine a short polynomial gives (see `small_turn`).
 
 use glam::{Quat, Vec3, Vec4};
 

@@ -31,7 +31,7 @@ pub struct Locomotion {
     /// Mean leg length along the chains at the rest pose.
     pub leg_length: f32,
     /// How far a foot may step sideways per cycle: the widest sideways
-    /// stride of any cycle, and at least [`LATERAL_STRIDE`] leg lengths.
+    /// stride of any cycle, and at least `LATERAL_STRIDE` (0.6) leg lengths.
     pub lateral_stride: f32,
     /// Mean height of the hip joints over the ground in the rest pose
     /// (character space): where the body leans about.
