@@ -55,7 +55,8 @@ pub struct Own {
     /// W's speed: the model's walk.
     speed: f32,
     prediction: Option<Prediction>,
-    /// Seconds not yet stepped.
+    /// Seconds not yet stepped (down to minus one tick after a tick
+    /// stepped early for a key press).
     pending_time: f64,
     last_keys: Keys,
     /// A key press waiting to show: the frame it was seen in and the drawn
@@ -148,6 +149,14 @@ impl Own {
             steps = MAX_STEPS;
             self.pending_time = 0.0;
         } else {
+            if pressed && steps == 0 {
+                // A key pressed in a frame shorter than the time left to
+                // the next tick: that tick is stepped now rather than a
+                // frame later, so the press shows on this frame whatever
+                // the frame rate's jitter; the next frame steps one tick
+                // fewer (the time owed is at most a tick).
+                steps = 1;
+            }
             self.pending_time -= f64::from(steps) * f64::from(tick_dt);
         }
         let mut batch: Vec<[f32; 4]> = Vec::new();
@@ -233,6 +242,42 @@ mod tests {
     /// from frame 20, released at 120.
     #[test]
     fn w_moves_the_character_on_the_next_frame_and_echoes_barely_correct_it() {
+        let (own, moved) = drive(|_, tick| tick);
+        let s = own.stats;
+        assert_eq!(s.last_response, Some(1), "{s:?}");
+        assert!(s.corrections > 50, "{s:?}");
+        assert!(s.max_shift < 1e-4 && s.max_error < 1e-4, "{s:?}");
+        assert!(s.moves_sent > 200, "{s:?}");
+        assert!(moved > 1.0, "{moved}");
+    }
+
+    /// Page frames that alternate half a tick and a tick and a half (the
+    /// jitter of a loaded browser): W is pressed in a short frame, one
+    /// that no tick falls in, and still shows on it.
+    #[test]
+    fn w_pressed_in_a_frame_shorter_than_a_tick_shows_on_that_frame() {
+        let (own, moved) = drive(|frame, tick| {
+            if frame % 2 == 0 {
+                0.5 * tick
+            } else {
+                1.5 * tick + 1e-9
+            }
+        });
+        let s = own.stats;
+        assert_eq!(s.max_response, 1, "{s:?}");
+        assert!(s.corrections > 50, "{s:?}");
+        // Ticks stepped early are owed, not added: the page stepped no
+        // more moves than its time holds (240 frames of a tick on
+        // average, the first echo some frames in), and the server agreed.
+        assert!(s.moves_sent > 200 && s.moves_sent <= 240, "{s:?}");
+        assert!(s.max_shift < 1e-4 && s.max_error < 1e-4, "{s:?}");
+        assert!(moved > 1.0, "{moved}");
+    }
+
+    /// Runs 240 page frames (`frame_dt(frame, tick)` seconds each) against
+    /// a world stepping a tick a frame, with 6 frames of latency each way;
+    /// returns the page's character and how far the server's moved.
+    fn drive(frame_dt: impl Fn(u64, f64) -> f64) -> (Own, f32) {
         let (mut w, slots) = demo::world(1).unwrap();
         let biped = slots.iter().find(|s| s.0 == "biped").unwrap().1;
         let loco = w.models()[biped].clone();
@@ -265,7 +310,8 @@ mod tests {
                 forward: (20..120).contains(&frame),
                 ..Keys::default()
             };
-            let out = own.frame(frame, dt as f64, keys, ground.as_ref(), up, dt);
+            let page_dt = frame_dt(frame, f64::from(dt));
+            let out = own.frame(frame, page_dt, keys, ground.as_ref(), up, dt);
             up_queue.extend(out.into_iter().map(|m| (frame + latency, m)));
             // The server.
             up_queue.retain(|(at, m)| {
@@ -305,15 +351,10 @@ mod tests {
                 ));
             }
         }
-        let s = own.stats;
         assert!(own.predicting());
-        assert_eq!(s.last_response, Some(1), "{s:?}");
-        assert!(s.corrections > 50, "{s:?}");
-        assert!(s.max_shift < 1e-4 && s.max_error < 1e-4, "{s:?}");
-        assert!(s.moves_sent > 200, "{s:?}");
         let mut f = CharacterFrame::default();
         assert!(own.state_into(&mut f));
         let server = w.agent(id).unwrap().mover.position;
-        assert!(server.distance(Vec3::new(-1.5, 0.0, 1.5)) > 1.0, "{server}");
+        (own, server.distance(Vec3::new(-1.5, 0.0, 1.5)))
     }
 }
