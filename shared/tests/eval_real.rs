@@ -377,8 +377,9 @@ fn a_toe_pushed_under_the_floor_as_the_foot_rolls_off_is_turned_out_and_stays_pu
     // its toe tip, pushing the tip up to 0.08 leg under its floor. Raising
     // the foot out of the floor bent the nearly straight knee (23.5° RMS
     // over the 76 rolling ticks with the tip 0.03 leg or more under); the
-    // foot is turned out of it instead over the first half of the roll
-    // (12.7°), and set on its footprint by the turned base, so the tip it
+    // foot is turned out of it instead (12.7° with the turn faded out by
+    // liftoff, 9.1° with a share of it kept through liftoff), and set on
+    // its footprint by the turned base, so the tip it
     // rolls on neither sinks, nor floats, nor slides (turned about the
     // ankle and set by the clip's base, it floated 0.04 leg up and 0.04
     // forward).
@@ -416,8 +417,83 @@ fn a_toe_pushed_under_the_floor_as_the_foot_rolls_off_is_turned_out_and_stays_pu
         "only {n} rolling ticks with the toe under the floor"
     );
     let knee = (knee_sq / n as f64).sqrt();
-    assert!(knee < 16.0, "knee RMS {knee:.2} deg over {n} ticks");
+    assert!(knee < 11.0, "knee RMS {knee:.2} deg over {n} ticks");
     assert!(lowest > -0.002, "toe {lowest} leg lengths under the ground");
     assert!(highest < 0.005, "toe {highest} leg lengths over the ground");
     assert!(slide < 0.01, "toe slid {slide} leg lengths while rolling");
+}
+
+#[test]
+fn the_feet_leave_the_ground_turned_part_way_out_of_the_floor() {
+    // RobotExpressive's Walking pushes its toe tips under its floor from
+    // mid-roll well into the swing. The foot's turn out of the floor faded
+    // out by liftoff and in again after it, so round liftoff the toe's
+    // depth raised the whole foot and bent the nearly straight knee
+    // instead. Part of the turn is kept through liftoff (the roll's turn
+    // fades to it and the swing's grows from it): over the four ticks
+    // either side of each liftoff the knee's RMS departure from the clip
+    // went from 11.7° to 9.1°, and the solver's turn of the foot changes
+    // in a tick there about as much as before (at most 13.1° → 13.6°).
+    use footfall::solver::LegPhase;
+    let loco = setup("RobotExpressive.glb");
+    let legs = loco.rig.legs.len();
+    const SIDE: usize = 4;
+    let mut rolling: Vec<Vec<(f64, f64)>> = vec![Vec::new(); legs];
+    let mut flying: Vec<Option<usize>> = vec![None; legs];
+    let mut prev: Vec<Option<glam::Quat>> = vec![None; legs];
+    let (mut knee_sq, mut n, mut turn_max) = (0.0f64, 0usize, 0.0f64);
+    drive(&loco, ScenarioName::FlatNative, |ch, last| {
+        for (i, leg) in loco.rig.legs.iter().enumerate() {
+            // The solver's turn of the foot: its rotation off the clip's.
+            let a = leg.ankle as usize;
+            let off = ch.animated().locals()[a].rotation.inverse() * ch.pose.locals()[a].rotation;
+            let turned = match (last[i], prev[i]) {
+                (Some(_), Some(p)) => p.angle_between(off).to_degrees() as f64,
+                _ => 0.0,
+            };
+            prev[i] = Some(off);
+            let knee = off_the_clip_deg(ch, leg.chain[1]);
+            match ch.legs[i].phase {
+                LegPhase::Lifting => {
+                    flying[i] = None;
+                    rolling[i].push((knee, turned));
+                    let len = rolling[i].len();
+                    if len > SIDE {
+                        rolling[i].drain(..len - SIDE);
+                    }
+                }
+                LegPhase::Flight => {
+                    let k = flying[i].get_or_insert_with(|| {
+                        for &(knee, turned) in &rolling[i] {
+                            knee_sq += knee * knee;
+                            turn_max = turn_max.max(turned);
+                            n += 1;
+                        }
+                        rolling[i].clear();
+                        0
+                    });
+                    if *k < SIDE {
+                        knee_sq += knee * knee;
+                        turn_max = turn_max.max(turned);
+                        n += 1;
+                        *k += 1;
+                    }
+                }
+                _ => {
+                    rolling[i].clear();
+                    flying[i] = Some(SIDE);
+                }
+            }
+        }
+    });
+    assert!(n > 40, "only {n} ticks round liftoffs");
+    let knee = (knee_sq / n as f64).sqrt();
+    assert!(
+        knee < 10.0,
+        "knee RMS {knee:.2} deg over {n} ticks round liftoff"
+    );
+    assert!(
+        turn_max < 14.5,
+        "the foot's turn changed {turn_max:.1} deg in a tick round liftoff"
+    );
 }

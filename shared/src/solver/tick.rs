@@ -65,8 +65,16 @@ const FLIGHT_MARGIN: f32 = 0.01;
 /// does not flip as it leaves the ground.
 const PITCH_FADE: f32 = 0.05;
 /// Fraction of a roll-off (lift → liftoff), at its end, over which the
-/// foot's turn out of the clip's floor fades out.
+/// foot's turn out of the clip's floor fades out, to `ROLL_PITCH_KEPT`.
 const ROLL_PITCH_FADE: f32 = 0.5;
+/// The share of the foot's turn out of the clip's floor kept through
+/// liftoff: the roll's turn fades to it and the swing's grows from it.
+/// Faded out to nothing there, a toe still under the clip's floor raised
+/// the whole foot round liftoff and bent a nearly straight knee
+/// (RobotExpressive's flat_native: fidelity 1.22° → 1.14° and pop 13.3° →
+/// 9.1° at 0.3; at 0.1/0.2/0.4/0.5/0.75/1 fidelity 1.19/1.16/1.14/1.15/
+/// 1.26/1.44°, pop 11.6/9.8/10.3/11.5/14.6/17.7°).
+const ROLL_PITCH_KEPT: f32 = 0.3;
 /// Time constant (s) with which lowered hips come back up.
 const LOWERING_RELAX: f32 = 0.15;
 /// A leg may not straighten beyond this fraction of its length.
@@ -615,17 +623,22 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
         // bends a nearly straight knee by tens of degrees. Turned, the
         // foot is set on its footprint by its turned base (below), so the
         // end that touches stays where it touches: the turn rolls the foot
-        // about it instead of sliding it. Faded out over the second half
-        // of the roll (held to liftoff, the pinned toe pulls the ankle
-        // back out of the leg's reach as the body walks on).
+        // about it instead of sliding it. Faded over the second half of
+        // the roll to the share kept through liftoff (held whole to
+        // liftoff, the pinned toe pulls the ankle back out of the leg's
+        // reach as the body walks on), from which the swing's grows; a
+        // foot with no roll starts its swing unturned.
+        let rolls = b.liftoff - b.lift > 1e-4;
         let fade = match phase {
             LegPhase::Flight => {
                 let s = view.progress;
-                smoothstep(0.0, PITCH_FADE, s) * (1.0 - smoothstep(1.0 - PITCH_FADE, 1.0, s))
+                let kept = if rolls { ROLL_PITCH_KEPT } else { 0.0 };
+                let grow = kept + (1.0 - kept) * smoothstep(0.0, PITCH_FADE, s);
+                grow * (1.0 - smoothstep(1.0 - PITCH_FADE, 1.0, s))
             }
-            LegPhase::Lifting if b.liftoff - b.lift > 1e-4 => {
+            LegPhase::Lifting if rolls => {
                 let u = ((t - b.lift) / (b.liftoff - b.lift)).clamp(0.0, 1.0);
-                1.0 - smoothstep(1.0 - ROLL_PITCH_FADE, 1.0, u)
+                1.0 - (1.0 - ROLL_PITCH_KEPT) * smoothstep(1.0 - ROLL_PITCH_FADE, 1.0, u)
             }
             _ => 0.0,
         };
