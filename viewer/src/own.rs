@@ -138,7 +138,8 @@ impl Own {
         let Some(p) = &mut self.prediction else {
             return out;
         };
-        let pressed = keys != self.last_keys && keys != Keys::default();
+        let changed = keys != self.last_keys;
+        let pressed = changed && keys != Keys::default();
         self.last_keys = keys;
         if pressed {
             self.press = Some((frame, p.character().root_position));
@@ -149,12 +150,12 @@ impl Own {
             steps = MAX_STEPS;
             self.pending_time = 0.0;
         } else {
-            if pressed && steps == 0 {
-                // A key pressed in a frame shorter than the time left to
-                // the next tick: that tick is stepped now rather than a
-                // frame later, so the press shows on this frame whatever
-                // the frame rate's jitter; the next frame steps one tick
-                // fewer (the time owed is at most a tick).
+            if changed && steps == 0 {
+                // A key pressed (or let go) in a frame shorter than the
+                // time left to the next tick: that tick is stepped now
+                // rather than a frame later, so the change shows on this
+                // frame whatever the frame rate's jitter; the next frame
+                // steps one tick fewer (the time owed is at most a tick).
                 steps = 1;
             }
             self.pending_time -= f64::from(steps) * f64::from(tick_dt);
@@ -242,7 +243,7 @@ mod tests {
     /// from frame 20, released at 120.
     #[test]
     fn w_moves_the_character_on_the_next_frame_and_echoes_barely_correct_it() {
-        let (own, moved) = drive(|_, tick| tick);
+        let (own, moved, _) = drive(|_, tick| tick);
         let s = own.stats;
         assert_eq!(s.last_response, Some(1), "{s:?}");
         assert!(s.corrections > 50, "{s:?}");
@@ -253,10 +254,11 @@ mod tests {
 
     /// Page frames that alternate half a tick and a tick and a half (the
     /// jitter of a loaded browser): W is pressed in a short frame, one
-    /// that no tick falls in, and still shows on it.
+    /// that no tick falls in, and still shows on it; let go in another,
+    /// the move that stops it is stepped and sent in that frame too.
     #[test]
     fn w_pressed_in_a_frame_shorter_than_a_tick_shows_on_that_frame() {
-        let (own, moved) = drive(|frame, tick| {
+        let (own, moved, released) = drive(|frame, tick| {
             if frame % 2 == 0 {
                 0.5 * tick
             } else {
@@ -272,12 +274,20 @@ mod tests {
         assert!(s.moves_sent > 200 && s.moves_sent <= 240, "{s:?}");
         assert!(s.max_shift < 1e-4 && s.max_error < 1e-4, "{s:?}");
         assert!(moved > 1.0, "{moved}");
+        assert_eq!(
+            released,
+            Some(true),
+            "the release frame sent no standing move"
+        );
     }
 
     /// Runs 240 page frames (`frame_dt(frame, tick)` seconds each) against
     /// a world stepping a tick a frame, with 6 frames of latency each way;
-    /// returns the page's character and how far the server's moved.
-    fn drive(frame_dt: impl Fn(u64, f64) -> f64) -> (Own, f32) {
+    /// returns the page's character, how far the server's moved, and
+    /// whether the frame W was let go in (120) sent a move standing still
+    /// (`None`: it sent nothing).
+    fn drive(frame_dt: impl Fn(u64, f64) -> f64) -> (Own, f32, Option<bool>) {
+        let mut released = None;
         let (mut w, slots) = demo::world(1).unwrap();
         let biped = slots.iter().find(|s| s.0 == "biped").unwrap().1;
         let loco = w.models()[biped].clone();
@@ -312,6 +322,12 @@ mod tests {
             };
             let page_dt = frame_dt(frame, f64::from(dt));
             let out = own.frame(frame, page_dt, keys, ground.as_ref(), up, dt);
+            if frame == 120 {
+                released = out.iter().find_map(|m| match m {
+                    ClientMessage::Moves { moves, .. } => moves.first().map(|v| v[..3] == [0.0; 3]),
+                    _ => None,
+                });
+            }
             up_queue.extend(out.into_iter().map(|m| (frame + latency, m)));
             // The server.
             up_queue.retain(|(at, m)| {
@@ -355,6 +371,6 @@ mod tests {
         let mut f = CharacterFrame::default();
         assert!(own.state_into(&mut f));
         let server = w.agent(id).unwrap().mover.position;
-        (own, server.distance(Vec3::new(-1.5, 0.0, 1.5)))
+        (own, server.distance(Vec3::new(-1.5, 0.0, 1.5)), released)
     }
 }
