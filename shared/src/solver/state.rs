@@ -123,8 +123,9 @@ pub struct Character {
     pub(super) leg_foot: Vec<Vec3>,
     /// Per leg: its length along the chain in this tick's animated pose.
     pub(super) chain_length: Vec<f32>,
-    /// Per two-segment leg, the side its knee bends to (kept between
-    /// ticks: a knee the clip bends backwards turns round over a few).
+    /// Per leg (only two-segment legs use it), the side its knee bends to
+    /// (kept between ticks: a knee the clip bends backwards turns round
+    /// over a few).
     pub(super) knee_side: Vec<crate::ik::KneeSide>,
     /// Per leg, this tick's foot turn to the ground and ankle goal (world).
     pub(super) foot_turn: Vec<Quat>,

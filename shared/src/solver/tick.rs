@@ -61,8 +61,9 @@ const LATE_STEP_MIN: f32 = 0.15;
 /// Least clearance of a foot in flight over the ground, in leg lengths.
 const FLIGHT_MARGIN: f32 = 0.01;
 /// Fraction of a flight over which the foot's turn out of the clip's
-/// floor fades in after liftoff (and out before the strike), so the foot
-/// does not flip as it leaves the ground.
+/// floor grows to the whole turn after liftoff (from nothing, or from
+/// `ROLL_PITCH_KEPT` for a foot that rolled off) and fades out before the
+/// strike, so the foot does not flip as it leaves or meets the ground.
 const PITCH_FADE: f32 = 0.05;
 /// Fraction of a roll-off (lift → liftoff), at its end, over which the
 /// foot's turn out of the clip's floor fades out, to `ROLL_PITCH_KEPT`.
