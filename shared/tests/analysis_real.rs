@@ -134,11 +134,14 @@ fn fox_walk_and_run() {
     // The paws touch down and push off in one motion, some pressed
     // through the floor (V-shaped height curves with no resting phase):
     // each is still planted for a real part of the cycle, not for the one
-    // sample at the bottom of its V. Walk: 0.26–0.35 (hind_right 0.16).
-    // Run: front_right's wrist comes down at 0.40 and rises off the
-    // floor at 0.54 (0.142), the others 0.15–0.21.
+    // sample at the bottom of its V. Walk: 0.22–0.32 (hind_right 0.155).
+    // Run: the paws roll without resting (front_left's wrist is down
+    // from 0.06 of a cycle before its stance to 0.04 after, its tip from
+    // 0.035 to 0.125 after), so both ends are within the contact height
+    // of where they stand for 0.056 (front_left) to 0.125 of the cycle;
+    // the bug this guards against gives one sample, 0.004.
     assert_planted(&walk, &rig, 0.15);
-    assert_planted(&run, &rig, 0.14);
+    assert_planted(&run, &rig, 0.04);
     // The walk's paws slide back at nearly one speed: the legs agree on
     // the distance. (The run's do not, ±70 %: its paws skate at speeds
     // from 30 to 540 units per cycle; see `analysis::cycle::ground_motion`.)
@@ -214,11 +217,9 @@ fn planted_unsteadiness(a: &ClipAnalysis, sign: f32, leg_length: f32) -> Vec<f32
         .collect()
 }
 
-#[test]
-fn the_bodys_surge_steadies_every_planted_foot() {
-    // Both files' cycles have feet that slide back unevenly while planted
-    // (RobotExpressive's Walking: its left foot at 0.15–1.4 times the
-    // ground speed). The surge carries the body so they move steadily.
+/// Calls `f(file, clip, rig, leg length, analysis)` for both files' walk
+/// and run cycles.
+fn each_cycle(mut f: impl FnMut(&str, &str, &Rig, f32, ClipAnalysis)) {
     for (file, clips) in [
         ("Fox.glb", ["Walk", "Run"]),
         ("RobotExpressive.glb", ["Walking", "Running"]),
@@ -231,31 +232,61 @@ fn the_bodys_surge_steadies_every_planted_foot() {
         )
         .unwrap();
         for clip in clips {
-            let a = analyse(&m, &rig, clip);
-            assert_eq!(a.surge.len(), a.samples, "{file} {clip}");
-            let largest = a.surge.iter().map(|v| v.length()).fold(0.0, f32::max);
-            assert!(largest > 0.01 * loco.leg_length, "{file} {clip}: {largest}");
-            assert!(
-                largest <= 0.25 * loco.leg_length + 1e-4,
-                "{file} {clip}: {largest}"
-            );
-            let mean = a.surge.iter().sum::<Vec3>() / a.samples as f32;
-            assert!(
-                mean.length() < 1e-4 * loco.leg_length,
-                "{file} {clip}: {mean}"
-            );
-            assert!(a.surge.iter().all(|v| v.y == 0.0 && v.is_finite()));
-            let before = planted_unsteadiness(&a, -1.0, loco.leg_length);
-            let after = planted_unsteadiness(&a, 0.0, loco.leg_length);
-            for (i, (b, f)) in before.iter().zip(&after).enumerate() {
-                // Every leg steadier; the worst by at least a third.
-                assert!(f < b, "{file} {clip} leg {i}: {b} -> {f}");
-            }
-            let worst = |v: &[f32]| v.iter().copied().fold(0.0, f32::max);
-            assert!(
-                worst(&after) < 0.67 * worst(&before),
-                "{file} {clip}: {before:?} -> {after:?}"
-            );
+            f(file, clip, &rig, loco.leg_length, analyse(&m, &rig, clip));
         }
     }
+}
+
+#[test]
+fn the_bodys_surge_steadies_every_planted_foot() {
+    // Both files' cycles have feet that slide back unevenly while planted
+    // (RobotExpressive's Walking: its left foot at 0.15–1.4 times the
+    // ground speed). The surge carries the body so they move steadily.
+    each_cycle(|file, clip, _, leg_length, a| {
+        assert_eq!(a.surge.len(), a.samples, "{file} {clip}");
+        let largest = a.surge.iter().map(|v| v.length()).fold(0.0, f32::max);
+        assert!(largest > 0.01 * leg_length, "{file} {clip}: {largest}");
+        assert!(
+            largest <= 0.25 * leg_length + 1e-4,
+            "{file} {clip}: {largest}"
+        );
+        let mean = a.surge.iter().sum::<Vec3>() / a.samples as f32;
+        assert!(mean.length() < 1e-4 * leg_length, "{file} {clip}: {mean}");
+        assert!(a.surge.iter().all(|v| v.y == 0.0 && v.is_finite()));
+        let before = planted_unsteadiness(&a, -1.0, leg_length);
+        let after = planted_unsteadiness(&a, 0.0, leg_length);
+        for (i, (b, f)) in before.iter().zip(&after).enumerate() {
+            // Every leg steadier; the worst by at least a third.
+            assert!(f < b, "{file} {clip} leg {i}: {b} -> {f}");
+        }
+        let worst = |v: &[f32]| v.iter().copied().fold(0.0, f32::max);
+        assert!(
+            worst(&after) < 0.67 * worst(&before),
+            "{file} {clip}: {before:?} -> {after:?}"
+        );
+    });
+}
+
+#[test]
+fn every_foot_is_down_at_its_land_time() {
+    // Land is when the foot is fully down. RobotExpressive's Running
+    // brings its left foot down fast, slows it 0.06 leg lengths up and
+    // only then sets it down; the tenth of its 1.15-leg height range that
+    // the key-time search once counted as "down" put land at that slowing,
+    // with the base still 0.059 leg lengths up (and the Fox's Walk 0.034).
+    // Now every leg of both files is within 0.02 of its stance height.
+    each_cycle(|file, clip, rig, leg_length, a| {
+        let n = a.samples as f32;
+        for ((l, c), leg) in a.legs.iter().zip(&a.curves).zip(&rig.legs) {
+            let at = |t: f32| ((l.stance_time + t) * n).round().rem_euclid(n) as usize;
+            let stance = c.base[at(0.0)].y.max(0.0);
+            let up = (c.base[at(l.land_time)].y - stance) / leg_length;
+            assert!(
+                    up < 0.02,
+                    "{file} {clip} {}: the base is {up:.3} leg lengths above its stance height at land ({:.3})",
+                    leg.name,
+                    l.land_time
+                );
+        }
+    });
 }

@@ -282,16 +282,26 @@ pub fn key_times(
         // and well above what noise alone reaches. (Not above its lowest
         // point: a toe that dips below the floor as the heel rises, as in
         // many game clips, would stand "above the threshold" all stance.)
+        //
+        // The tenth is capped at `contact_height` leg lengths: a run's
+        // heel kicks up past the knee (RobotExpressive's Running: a range
+        // of 1.15 leg lengths), and a tenth of that would count a foot
+        // still 0.11 leg lengths up, decelerating in the air before it
+        // touches, as down: the bend search then finds that deceleration
+        // instead of the contact, and land came 0.044 cycle early.
         let level = m.min.max(m.h[stance]);
-        let threshold = level + (options.lift_height * range).max(4.0 * m.noise);
+        let height = (options.lift_height * range)
+            .min(options.contact_height * leg_length)
+            .max(4.0 * m.noise);
+        let threshold = level + height;
         let f = bend_search(m.h, stance, 1, spread, range, threshold);
         let b = bend_search(m.h, stance, -1, spread, range, threshold);
         // Where the marker leaves (forwards) and enters (backwards) its
-        // contact band: within a tenth of the range of where it stands at
+        // contact band: within that height of where it stands at
         // stance, or of the floor if it sinks through it there (real
         // cycles press feet through the floor; below it a marker is on
         // the ground whatever its own lowest point).
-        let band = level.max(0.0) + (options.lift_height * range).max(4.0 * m.noise);
+        let band = level.max(0.0) + height;
         let out_fwd = band_exit(m.h, stance, 1, band);
         let out_back = band_exit(m.h, stance, -1, band);
         match (f, b) {
@@ -414,6 +424,48 @@ mod tests {
         .unwrap();
         assert!((k.lift - 10.0 / 200.0).abs() <= 1.0 / 200.0, "{k:?}");
         assert!((k.land - 190.0 / 200.0).abs() <= 1.0 / 200.0, "{k:?}");
+    }
+
+    #[test]
+    fn a_foot_slowing_in_the_air_lands_where_it_touches() {
+        // A run's high swing (range one leg length): planted on samples
+        // 180..300 (wrapping), up to 1.0 at 140, down fast to 0.08 at
+        // 170, then slowly to the floor at 180. The corner at 170, where
+        // the foot slows 8 % of a leg up, bends more than the touch at
+        // 180; it lies within a tenth of the range of the floor, so only
+        // the contact height keeps the search off it.
+        let n = 200;
+        let h: Vec<f32> = (0..n)
+            .map(|i| match i {
+                0..=100 | 180.. => 0.0,
+                101..=140 => (i - 100) as f32 / 40.0,
+                141..=170 => 1.0 - 0.92 * (i - 140) as f32 / 30.0,
+                _ => 0.08 * (180 - i) as f32 / 10.0,
+            })
+            .collect();
+        let base: Vec<Vec3> = (0..n)
+            .map(|i| {
+                let z = match i {
+                    0..=100 => 20.0 - i as f32,
+                    101..=179 => -80.0 + 120.0 * (i - 100) as f32 / 80.0,
+                    _ => 40.0 - (i as f32 - 180.0),
+                };
+                Vec3::new(0.0, 0.0, z)
+            })
+            .collect();
+        let stance = 50;
+        let options = AnalysisOptions::default();
+        let k = key_times(&h, &h, &base, stance, &scales(1.0), &options).unwrap();
+        assert!((k.land - 130.0 / 200.0).abs() <= 1.0 / 200.0, "{k:?}");
+        // Counting a tenth of the range as down finds the slowing instead
+        // (at 0.60, held back to 0.64 by where the base's planted motion
+        // starts).
+        let loose = AnalysisOptions {
+            contact_height: 1.0,
+            ..options
+        };
+        let k = key_times(&h, &h, &base, stance, &scales(1.0), &loose).unwrap();
+        assert!(k.land < 130.0 / 200.0 - 0.005, "{k:?}");
     }
 
     #[test]

@@ -42,6 +42,10 @@ pub struct AnalysisOptions {
     pub min_roll: f32,
     /// Lift/strike searches stop above this fraction of the height range.
     pub lift_height: f32,
+    /// ... but never more than this many leg lengths above where the
+    /// marker stands: what counts as touching the ground is a matter of
+    /// the character's size, not of how high its feet swing.
+    pub contact_height: f32,
     /// Linear motion ends where the base speed differs from the stance
     /// speed by more than this fraction.
     pub linear_tolerance: f32,
@@ -59,6 +63,7 @@ impl Default for AnalysisOptions {
             balance_sharpness: 20.0,
             min_roll: 0.2,
             lift_height: 0.1,
+            contact_height: 0.02,
             linear_tolerance: 0.5,
             bend_spread: 5.0,
         }
