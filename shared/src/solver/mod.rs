@@ -4,10 +4,20 @@
 //! only place that knows that order.
 
 mod blend_pose;
+mod cadence;
+mod foot_base;
+mod foot_target;
+mod footprints;
+mod frame;
+mod gait;
+mod leg_ik;
 mod locomotion;
+mod posture;
+mod reach;
 mod state;
 mod tick;
 
+pub use foot_target::flight_path;
 pub use locomotion::Locomotion;
 pub use state::{Character, Input, LegPhase, LegView};
-pub use tick::{animate, flight_path, tick};
+pub use tick::{animate, tick};

@@ -142,7 +142,7 @@ pub struct Character {
     /// liftoff, or later for a step begun when un-parking mid-swing).
     pub(super) step_start: Vec<f32>,
     /// Per leg: let go of its footprint before its liftoff, because the
-    /// leg could not reach it while the foot rolled off (see `tick`).
+    /// leg could not reach it while the foot rolled off (see `footprints`).
     pub(super) released: Vec<bool>,
     /// Per leg, this tick: it may let go of its footprint early if its
     /// leg cannot reach it (rolling off, or planted behind the body).
