@@ -11,8 +11,9 @@
 //! ankle over the slope, the foot instead lies where predicted on the
 //! slope, its toe over the top. A foot
 //! longer than the level it lands on (a big robot's on narrow treads)
-//! fits no level: it rests where predicted on the higher of its ends'
-//! levels, the rest of it over the lower ground. When nothing valid is
+//! fits no level: it rests on the higher of its ends' levels, as far onto
+//! it as the level holds (or where predicted, if the leg reaches only
+//! that), the rest of it over the lower ground. When nothing valid is
 //! found the footprint falls back towards where the foot already stands.
 
 use crate::terrain::{Ground, Hit, Ray};
@@ -243,9 +244,10 @@ fn off_edge(
     // - the side that holds more of it, then the other side;
     // - (a foot longer than the level it lands on, like a big robot's on
     //   stairs whose treads are not half its length, fits neither) resting
-    //   where predicted on the higher of its two ends' levels with the rest
-    //   over the lower ground, as a person stands on the ball of the foot
-    //   on a narrow stair.
+    //   on the higher of its two ends' levels with the rest over the lower
+    //   ground, as a person stands on the ball of the foot on a narrow
+    //   stair: first slid on along that level as far as it holds, then
+    //   where predicted.
     // The first the leg reaches for its whole stance wins; else the first
     // it reaches as it lands; else the first.
     let mut best: Option<(u8, Footprint)> = None;
@@ -264,7 +266,9 @@ fn off_edge(
         );
         coplanar(&a, &b, tol).then(|| footprint(a, b, up))
     });
-    let resting = std::iter::once_with(|| overhang(ground, foot, up, hh, th, p)).flatten();
+    let resting = [Some(margin), None]
+        .into_iter()
+        .filter_map(|slide| overhang(ground, foot, up, hh, th, slide, p));
     for fp in on_slope.chain(coplanar_sides).chain(resting) {
         let score = reach.map_or(2, |r| r.score(fp.heel, up));
         if best.is_none_or(|(s, _)| score > s) {
@@ -278,13 +282,22 @@ fn off_edge(
 }
 
 /// The footprint flat on the higher of the heel's and toe's hits (see
-/// [`off_edge`]), if the rest of the foot is clear of the ground.
+/// [`off_edge`]), if the rest of the foot is clear of the ground. With
+/// `slide` (a margin, × foot length), the supported end first goes on
+/// along its level, away from the rest of the foot, to that margin short
+/// of the level's far edge: as much of the foot on the level as it holds.
+/// Going up a stair whose tread is shorter than the foot, the toe goes on
+/// towards the next riser and the heel hangs over one step less (a foot
+/// one to two treads long); going down, the heel goes back towards the
+/// riser behind it. None then if the end is already at that edge.
+#[allow(clippy::too_many_arguments)]
 fn overhang(
     ground: &dyn Ground,
     foot: Vec3,
     up: Vec3,
     hh: Option<Hit>,
     th: Option<Hit>,
+    slide: Option<f32>,
     p: &GroundingParams,
 ) -> Option<Footprint> {
     // The supported end, and which way the rest of the foot lies from it.
@@ -294,7 +307,49 @@ fn overhang(
         (Some(a), None) => (a, 1.0),
         (None, None) => return None,
     };
+    let end = match slide {
+        Some(margin) => along_level(ground, end, foot * -toward, up, margin, p)?,
+        None => end,
+    };
     rest_on(ground, foot, up, end, toward, p)
+}
+
+/// `end` moved along its level in the direction of `away` (its length the
+/// foot's), to `margin` of that length short of where the level ends
+/// (found by bisection within one length: past that the whole foot would
+/// fit, which [`off_edge`] tries first). None if the level runs on for the
+/// whole length, or ends within the margin.
+fn along_level(
+    ground: &dyn Ground,
+    end: Hit,
+    away: Vec3,
+    up: Vec3,
+    margin: f32,
+    p: &GroundingParams,
+) -> Option<Hit> {
+    let away = away - up * away.dot(up);
+    if !away.is_finite() || away.length_squared() < 1e-12 {
+        return None;
+    }
+    let tol = p.edge_tolerance * away.length();
+    let on_level =
+        |x: f32| cast(ground, end.point + away * x, up, p).filter(|h| coplanar(&end, h, tol));
+    if on_level(1.0).is_some() {
+        return None;
+    }
+    let (mut lo, mut hi) = (0.0f32, 1.0f32);
+    for _ in 0..10 {
+        let mid = 0.5 * (lo + hi);
+        if on_level(mid).is_some() {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    if lo <= margin {
+        return None;
+    }
+    on_level(lo - margin)
 }
 
 /// The footprint flat on the surface at `end` (a hit of the heel's or
@@ -549,32 +604,32 @@ mod tests {
     #[test]
     fn a_foot_longer_than_a_tread_rests_on_the_higher_level() {
         // Treads 0.2 deep, rise 0.1, a foot 0.5 long: no tread holds it.
-        // Going up, its toe rests on the tread it reaches and its heel
-        // hangs over the lower ones; going down, its heel stands where
-        // predicted and its toe hangs over the steps below.
+        // Going up, its toe rests on the tread it reaches (as far on as
+        // it holds: its toe short of the next riser) and its heel hangs
+        // over the lower ones; going down, its heel stands on its tread
+        // (back against the riser behind it) and its toe hangs over the
+        // steps below.
         let g = shapes::stairs(0.1, 0.2, 6, 2.0).unwrap();
         let up = Vec3::Y;
         let case = |heel_z: f32, foot: Vec3| {
             let heel = Vec3::new(0.0, 0.3, heel_z);
             ground_footprint(&g, heel, foot, up, Vec3::ZERO, None, &params())
         };
-        // Up: heel over tread 2 (top 0.2), toe over tread 4 (top 0.4).
+        let margin = 0.02 * 0.5;
+        // Up: heel over tread 2 (top 0.2), toe over tread 4 (top 0.4, z
+        // 0.6–0.8).
         let (f, how) = case(0.25, Vec3::new(0.0, 0.0, 0.5));
         assert_eq!(how, Grounding::OffEdge);
-        assert!((f.toe - Vec3::new(0.0, 0.4, 0.75)).length() < 1e-3, "{f:?}");
-        assert!(
-            (f.heel - Vec3::new(0.0, 0.4, 0.25)).length() < 1e-3,
-            "{f:?}"
-        );
+        let toe = Vec3::new(0.0, 0.4, 0.8 - margin);
+        assert!((f.toe - toe).length() < 2e-3, "{f:?}");
+        assert!((f.heel - (toe - Vec3::Z * 0.5)).length() < 2e-3, "{f:?}");
         assert!((f.normal - up).length() < 1e-4);
         // Down: heel over tread 4, toe over tread 2.
         let (f, how) = case(0.75, Vec3::new(0.0, 0.0, -0.5));
         assert_eq!(how, Grounding::OffEdge);
-        assert!(
-            (f.heel - Vec3::new(0.0, 0.4, 0.75)).length() < 1e-3,
-            "{f:?}"
-        );
-        assert!((f.toe - Vec3::new(0.0, 0.4, 0.25)).length() < 1e-3, "{f:?}");
+        let heel = Vec3::new(0.0, 0.4, 0.8 - margin);
+        assert!((f.heel - heel).length() < 2e-3, "{f:?}");
+        assert!((f.toe - (heel - Vec3::Z * 0.5)).length() < 2e-3, "{f:?}");
         // Never into the ground: a ridge between the ends, higher than
         // both, leaves nothing to rest on.
         let ridge = shapes::boxes(
@@ -589,7 +644,7 @@ mod tests {
         let foot = Vec3::new(0.0, 0.0, 0.5);
         assert!(hit(0.2).is_some() && hit(0.7).is_some());
         assert_eq!(
-            overhang(&ridge, foot, up, hit(0.2), hit(0.7), &params()),
+            overhang(&ridge, foot, up, hit(0.2), hit(0.7), None, &params()),
             None
         );
         // Without the ridge the same ends rest on the step.
@@ -602,15 +657,61 @@ mod tests {
         )
         .unwrap();
         let hit = |z: f32| cast(&step, Vec3::new(0.0, 0.0, z), up, &params());
-        let f = overhang(&step, foot, up, hit(0.2), hit(0.7), &params()).expect("resting");
+        let f = overhang(&step, foot, up, hit(0.2), hit(0.7), None, &params()).expect("resting");
         assert!((f.heel - Vec3::new(0.0, 0.1, 0.2)).length() < 1e-3, "{f:?}");
         // Bad input rests nowhere.
         for bad in [Vec3::NAN, Vec3::new(0.0, 0.0, f32::INFINITY), Vec3::ZERO] {
             assert_eq!(
-                overhang(&step, bad, up, hit(0.2), hit(0.7), &params()),
+                overhang(&step, bad, up, hit(0.2), hit(0.7), None, &params()),
                 None
             );
         }
+    }
+
+    #[test]
+    fn a_foot_longer_than_a_tread_rests_as_far_onto_it_as_it_holds() {
+        // Treads 0.35 deep, rise 0.2, a foot 0.63 long (RobotExpressive's
+        // boot on the eval's stairs, in leg lengths): it fits on no tread.
+        let g = shapes::stairs(0.2, 0.35, 10, 2.0).unwrap();
+        let up = Vec3::Y;
+        let foot = Vec3::new(0.0, 0.0, 0.63);
+        let margin = 0.02 * 0.63;
+        // Up: heel predicted over tread 4 (z 1.05–1.4, top 0.8), toe over
+        // tread 6 (z 1.75–2.1, top 1.2). Resting where predicted, its heel
+        // would hang two rises over tread 4; slid on, its toe stops short
+        // of tread 7's riser and its heel hangs one rise over tread 5.
+        let heel = Vec3::new(0.0, 1.0, 1.2);
+        let (f, how) = ground_footprint(&g, heel, foot, up, Vec3::ZERO, None, &params());
+        assert_eq!(how, Grounding::OffEdge);
+        assert!((f.toe.z - (2.1 - margin)).abs() < 2e-3, "{f:?}");
+        assert!(
+            (f.toe.y - 1.2).abs() < 1e-3 && (f.heel.y - 1.2).abs() < 1e-3,
+            "{f:?}"
+        );
+        let under_heel = cast(&g, f.heel, up, &params()).unwrap().point.y;
+        assert!(
+            (under_heel - 1.0).abs() < 1e-3,
+            "heel over tread 5: {under_heel}"
+        );
+        // Down: heel predicted over tread 6, toe over tread 4; the heel
+        // goes back to the riser behind it (tread 7's, at z 2.1).
+        let heel = Vec3::new(0.0, 1.2, 1.95);
+        let (f, how) = ground_footprint(&g, heel, -foot, up, Vec3::ZERO, None, &params());
+        assert_eq!(how, Grounding::OffEdge);
+        assert!((f.heel.z - (2.1 - margin)).abs() < 2e-3, "{f:?}");
+        assert!((f.heel.y - 1.2).abs() < 1e-3, "{f:?}");
+        // Where the leg reaches only the footprint as predicted, it stays
+        // there.
+        let heel = Vec3::new(0.0, 1.0, 1.2);
+        // (The hip 0.5 behind the predicted heel, the slid one 0.76.)
+        let reach = LegReach {
+            hip: Vec3::new(0.0, 1.9, 0.7),
+            liftoff_hip: Vec3::new(0.0, 1.9, 0.7),
+            length: 0.55,
+            ankle: 0.3,
+        };
+        let (f, _) = ground_footprint(&g, heel, foot, up, Vec3::ZERO, Some(&reach), &params());
+        assert!((f.heel.z - 1.2).abs() < 2e-3, "{f:?}");
     }
 
     #[test]
