@@ -3,7 +3,7 @@
 //! the step path between footprints, or coming down onto one.
 
 use super::{
-    foot_base::animated_base,
+    foot_base::{animated_base, FootEnds},
     frame::Frame,
     gait::{leg_blend, trajectory, LegBlend},
     locomotion::Locomotion,
@@ -105,12 +105,7 @@ pub(super) fn foot_target(
     let pitch = if fade <= 0.0 {
         Quat::IDENTITY
     } else {
-        let ms = &ch.animated_space;
-        let ankle = ms.get(leg.ankle as usize).transform_point3(Vec3::ZERO);
-        let heel = ms.get(leg.ankle as usize).transform_point3(leg.heel_offset);
-        let toe = ms
-            .get(leg.toe as usize)
-            .transform_point3(leg.toe_tip_offset);
+        let FootEnds { ankle, heel, toe } = ch.foot_ends[l];
         let tilt = (turn * up).angle_between(up);
         let room = loco.params.max_foot_rotation_deg.to_radians() - tilt;
         Quat::IDENTITY.slerp(
@@ -145,8 +140,8 @@ pub(super) fn foot_target(
             // Down a long descent the line between the footprints runs
             // above the body: the foot follows its animation down
             // instead of rising to the hips (`step_path::descent`).
-            let animated = root.transform_point3(animated_base(&ch.animated_space, leg, b.foot))
-                - up * ch.lowering;
+            let base = animated_base(&ch.foot_ends[l], leg, b.foot);
+            let animated = root.transform_point3(base) - up * ch.lowering;
             let on_path = on_path
                 - up * descent_drop(
                     ground,
@@ -168,7 +163,7 @@ pub(super) fn foot_target(
             // animated and turned out of the floor (a paw curled under
             // its wrist, or uncurled by the turn, is not where the
             // stance foot vector from its base would put it).
-            let (probe_base, turned, hang) = flight_extent(&ch.animated_space, leg, b.foot, pitch);
+            let (probe_base, turned, hang) = flight_extent(&ch.foot_ends[l], base, pitch);
             let probe = FootInFlight {
                 base: on_path + turn * (orientation * probe_base),
                 foot: turn * (orientation * turned),
@@ -205,8 +200,8 @@ pub(super) fn foot_target(
             let on_path = flight_point(&ends, up, shape, 1.0)
                 .lerp(view.footprint.heel, smoothstep(0.0, 1.0, u));
             let flat = |v: Vec3| v - up * v.dot(up);
-            let (probe_base, turned, hang) =
-                flight_extent(&ch.animated_space, leg, b.foot, Quat::IDENTITY);
+            let base = animated_base(&ch.foot_ends[l], leg, b.foot);
+            let (probe_base, turned, hang) = flight_extent(&ch.foot_ends[l], base, Quat::IDENTITY);
             let probe = FootInFlight {
                 base: on_path + turn * (orientation * probe_base),
                 foot: turn * (orientation * turned),
@@ -276,21 +271,11 @@ fn smoothstep(a: f32, b: f32, x: f32) -> f32 {
 /// space, relative to its foot base): the offset of its heel from the
 /// base and its heel → toe vector, both along the ground, and how far its
 /// lowest end hangs below the base (negative when both ends are above
-/// it), all with the foot turned by `pitch` about the ankle.
-fn flight_extent(
-    ms: &crate::ModelSpace,
-    leg: &crate::Leg,
-    foot: Vec3,
-    pitch: Quat,
-) -> (Vec3, Vec3, f32) {
-    let base = animated_base(ms, leg, foot);
-    let ankle = ms.get(leg.ankle as usize).transform_point3(Vec3::ZERO);
-    let turned = |p: Vec3| ankle + pitch * (p - ankle);
-    let heel = turned(ms.get(leg.ankle as usize).transform_point3(leg.heel_offset));
-    let toe = turned(
-        ms.get(leg.toe as usize)
-            .transform_point3(leg.toe_tip_offset),
-    );
+/// it), all with the foot turned by `pitch` about the ankle. `base` is
+/// the foot's animated base ([`animated_base`]).
+fn flight_extent(ends: &FootEnds, base: Vec3, pitch: Quat) -> (Vec3, Vec3, f32) {
+    let heel = ends.turned(pitch, ends.heel);
+    let toe = ends.turned(pitch, ends.toe);
     let level = |v: Vec3| Vec3::new(v.x, 0.0, v.z);
     (
         level(heel - base),

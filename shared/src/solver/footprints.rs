@@ -88,7 +88,7 @@ pub(super) fn footprints(
     let predict = |dt_ahead: f32, from: Vec3| predict_how(dt_ahead, from).0;
     if !ch.started {
         // Start where the animation has the foot, on the ground.
-        let start = root.transform_point3(animated_base(&ch.animated_space, leg, b.foot));
+        let start = root.transform_point3(animated_base(&ch.foot_ends[l], leg, b.foot));
         let foot = orientation * b.foot;
         view.footprint = ground_footprint(ground, start, foot, up, start, None, &gp).0;
         view.next = view.footprint;

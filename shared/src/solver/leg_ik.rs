@@ -61,7 +61,8 @@ pub(super) fn solve_leg(
     let ms = &ch.animated_space;
     let mut view = ch.legs[l];
     let ankle_m = ms.get(leg.ankle as usize);
-    let ankle = ankle_m.transform_point3(Vec3::ZERO);
+    let foot = ch.foot_ends[l];
+    let ankle = foot.ankle;
     let tilt = (body.inverse() * ch.foot_turn[l] * orientation * ch.foot_pitch[l]).normalize();
     let wanted = to_char.transform_point3(ch.ankle_goal[l]);
     // The cap (SPEC 4.5) limits what the IK adds to the animation, not
@@ -122,11 +123,8 @@ pub(super) fn solve_leg(
     // goal was kept (the guard in `reach`).
     let target = if capped {
         let from_char = to_char.inverse();
-        let heel = ankle_m.transform_point3(leg.heel_offset);
-        let toe = ms
-            .get(leg.toe as usize)
-            .transform_point3(leg.toe_tip_offset);
-        let ends = [heel, toe].map(|end| from_char.transform_point3(target + tilt * (end - ankle)));
+        let ends = [foot.heel, foot.toe]
+            .map(|end| from_char.transform_point3(target + tilt * (end - ankle)));
         let sink = depth_below_ground(terrain, ends, up_world, probe);
         target + up_c * sink.clamp(0.0, GUARD_MAX * loco.leg_length)
     } else {

@@ -49,7 +49,8 @@ pub(super) fn lower_hips(
     }; 1];
     for (l, leg) in loco.rig.legs.iter().enumerate() {
         let ms = &ch.animated_space;
-        let ankle = ms.get(leg.ankle as usize).transform_point3(Vec3::ZERO);
+        let foot = ch.foot_ends[l];
+        let ankle = foot.ankle;
         let hip = root.transform_point3(ms.get(leg.hip as usize).transform_point3(Vec3::ZERO));
         // Where the ankle must go (world): the foot base on its target,
         // the foot turned to the ground about it.
@@ -59,9 +60,9 @@ pub(super) fn lower_hips(
         // clip's base, and its turn is in the clearance.
         let pitch = ch.foot_pitch[l];
         let base = if ch.legs[l].phase == LegPhase::Lifting {
-            pitched_base(ms, leg, ch.leg_foot[l], ankle, pitch)
+            pitched_base(&foot, leg, ch.leg_foot[l], pitch)
         } else {
-            animated_base(ms, leg, ch.leg_foot[l])
+            animated_base(&foot, leg, ch.leg_foot[l])
         };
         let goal = ch.legs[l].base_target + turn * (orientation * (ankle - base));
         // Last guard: neither end of the foot below the ground. Clips often
@@ -69,11 +70,8 @@ pub(super) fn lower_hips(
         // through the floor as the heel rises; the foot is raised instead
         // (by no more than a tenth of a leg: a toe touching a riser is not
         // lifted onto the step).
-        let heel_a = ms.get(leg.ankle as usize).transform_point3(leg.heel_offset);
-        let toe_a = ms
-            .get(leg.toe as usize)
-            .transform_point3(leg.toe_tip_offset);
-        let ends = [heel_a, toe_a].map(|end| goal + turn * (orientation * (pitch * (end - ankle))));
+        let ends =
+            [foot.heel, foot.toe].map(|end| goal + turn * (orientation * (pitch * (end - ankle))));
         let sink = depth_below_ground(ground, ends, up, gp.max_step_height.max(1e-4));
         let goal = goal + up * sink.clamp(0.0, GUARD_MAX * loco.leg_length);
         ch.ankle_goal[l] = goal;

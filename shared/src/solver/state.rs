@@ -123,6 +123,9 @@ pub struct Character {
     pub(super) leg_foot: Vec<Vec3>,
     /// Per leg: its length along the chain in this tick's animated pose.
     pub(super) chain_length: Vec<f32>,
+    /// Per leg: its foot's ankle, heel and toe tip in this tick's animated
+    /// pose.
+    pub(super) foot_ends: Vec<super::foot_base::FootEnds>,
     /// Per leg (only two-segment legs use it), the side its knee bends to
     /// (kept between ticks: a knee the clip bends backwards turns round
     /// over a few).
@@ -265,6 +268,7 @@ impl Character {
             chain_new: vec![Vec3::ZERO; longest],
             leg_foot: vec![Vec3::Z; loco.rig.legs.len()],
             chain_length: vec![0.0; loco.rig.legs.len()],
+            foot_ends: vec![Default::default(); loco.rig.legs.len()],
             knee_side: vec![Default::default(); loco.rig.legs.len()],
             feet: vec![Vec3::ZERO; loco.rig.legs.len()],
             foot_turn: vec![Quat::IDENTITY; loco.rig.legs.len()],

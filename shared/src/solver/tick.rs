@@ -18,6 +18,7 @@
 use super::{
     blend_pose::blend,
     cadence::{advance_clock, weights_and_duration},
+    foot_base::FootEnds,
     foot_target::foot_target,
     footprints::footprints,
     frame::{frame, Frame},
@@ -110,6 +111,9 @@ pub fn tick(loco: &Locomotion, ch: &mut Character, input: &Input, ground: &dyn G
 
     // 3. Animated pose.
     animated_pose(loco, ch, true);
+    for (e, leg) in ch.foot_ends.iter_mut().zip(&loco.rig.legs) {
+        *e = FootEnds::of(&ch.animated_space, leg);
+    }
     let origin = f.position - f.up * loco.rig.ground_height;
     let cx = TickContext {
         frame: f,
