@@ -18,6 +18,7 @@ pub(super) struct FootEnds {
 
 impl FootEnds {
     /// `leg`'s foot in the pose `ms`.
+    #[inline]
     pub(super) fn of(ms: &ModelSpace, leg: &Leg) -> Self {
         let ankle = ms.get(leg.ankle as usize);
         Self {
@@ -30,6 +31,7 @@ impl FootEnds {
     }
 
     /// The point `p` of the foot turned by `pitch` about the ankle.
+    #[inline]
     pub(super) fn turned(&self, pitch: Quat, p: Vec3) -> Vec3 {
         self.ankle + pitch * (p - self.ankle)
     }
@@ -39,18 +41,21 @@ impl FootEnds {
 /// the heel is down, the toe shifted back by the stance foot vector while
 /// the toe is, so it stays put through the roll as the analysis found.
 /// `foot` is the blended heel → toe vector at stance (character space).
+#[inline]
 pub(super) fn animated_base(ends: &FootEnds, leg: &Leg, foot: Vec3) -> Vec3 {
     base_of(ends, leg, foot, |p| p)
 }
 
 /// [`animated_base`] of the foot turned by `pitch` about its ankle (the
 /// balance stays the clip's).
+#[inline]
 pub(super) fn pitched_base(ends: &FootEnds, leg: &Leg, foot: Vec3, pitch: Quat) -> Vec3 {
     base_of(ends, leg, foot, |p| ends.turned(pitch, p))
 }
 
 /// The base of the animated foot with its ends moved by `turn`, weighed
 /// by the balance of the ends as animated.
+#[inline]
 fn base_of(ends: &FootEnds, leg: &Leg, foot: Vec3, turn: impl Fn(Vec3) -> Vec3) -> Vec3 {
     let k = crate::analysis::AnalysisOptions::default().balance_sharpness;
     let b = crate::analysis::footbase::balance(ends.heel, ends.toe, leg.foot_length, k);

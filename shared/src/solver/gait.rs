@@ -20,6 +20,9 @@ pub(super) struct LegBlend {
     pub(super) cycling: bool,
 }
 
+/// Leg `leg`'s key times, stance offset and foot vector blended over the
+/// clips by `weights` (the key times over the cycles only).
+#[inline]
 pub(super) fn leg_blend(loco: &Locomotion, weights: &[f32], leg: usize) -> LegBlend {
     let mut acc = [0.0f32; 4];
     let (mut offset, mut foot, mut total, mut all) = (Vec3::ZERO, Vec3::ZERO, 0.0f32, 0.0f32);
@@ -55,6 +58,7 @@ pub(super) fn leg_blend(loco: &Locomotion, weights: &[f32], leg: usize) -> LegBl
 }
 
 /// The blended step shape of `leg` at cycle time `t`.
+#[inline]
 pub(super) fn trajectory(loco: &Locomotion, weights: &[f32], leg: usize, t: f32) -> Vec3 {
     let (mut p, mut total) = (Vec3::ZERO, 0.0);
     for ((m, a), &w) in loco.motions.motions().iter().zip(&loco.played).zip(weights) {
@@ -73,6 +77,9 @@ pub(super) fn trajectory(loco: &Locomotion, weights: &[f32], leg: usize, t: f32)
     }
 }
 
+/// The phase the key times put cycle time `t` in (a leg with no cycle
+/// weight stands).
+#[inline]
 pub(super) fn phase_of(t: f32, b: &LegBlend) -> LegPhase {
     if !b.cycling || t < b.lift || t >= b.land {
         LegPhase::Planted
@@ -87,6 +94,7 @@ pub(super) fn phase_of(t: f32, b: &LegBlend) -> LegPhase {
 
 /// The phase a leg is in: parked legs stand, a foot released early from
 /// its roll-off is already in flight, otherwise the key times say.
+#[inline]
 pub(super) fn leg_phase(view: &LegView, released: bool, t: f32, b: &LegBlend) -> LegPhase {
     match phase_of(t, b) {
         _ if view.parked => LegPhase::Planted,
@@ -100,6 +108,7 @@ pub(super) fn leg_phase(view: &LegView, released: bool, t: f32, b: &LegBlend) ->
 /// it is still planted but behind the body (after its stance time, before
 /// it lifts; a fast climb walks the body out of reach of a foot before
 /// the clip lifts it). Not before its stance: that foot is still ahead.
+#[inline]
 pub(super) fn may_let_go(t: f32, b: &LegBlend) -> bool {
     b.cycling && (phase_of(t, b) == LegPhase::Lifting || t < b.lift)
 }

@@ -71,6 +71,7 @@ pub(super) fn posture(loco: &Locomotion, ch: &mut Character, cx: &TickContext) -
 
 /// The acceleration the cycles can follow: a game may change velocity in
 /// one tick, but no step is planned or leaned for beyond this.
+#[inline]
 pub(super) fn lean_accel_of(accel: Vec3, loco: &Locomotion) -> Vec3 {
     accel.clamp_length_max(loco.params.max_step_acceleration)
 }

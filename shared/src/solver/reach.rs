@@ -128,6 +128,7 @@ pub(super) fn depth_below_ground(
 }
 
 /// A leg's length along its chain, hip to ankle (character space).
+#[inline]
 pub(super) fn chain_length(ms: &crate::ModelSpace, leg: &crate::Leg) -> f32 {
     leg.chain
         .windows(2)
