@@ -670,8 +670,8 @@ mod tests {
 
     #[test]
     fn a_foot_longer_than_a_tread_rests_as_far_onto_it_as_it_holds() {
-        // Treads 0.35 deep, rise 0.2, a foot 0.63 long (RobotExpressive's
-        // boot on the eval's stairs, in leg lengths): it fits on no tread.
+        // Treads 0.35 deep, rise 0.2 (the eval's stairs, in leg lengths), a
+        // foot 0.63 long (1.8 treads): it fits on no tread.
         let g = shapes::stairs(0.2, 0.35, 10, 2.0).unwrap();
         let up = Vec3::Y;
         let foot = Vec3::new(0.0, 0.0, 0.63);
