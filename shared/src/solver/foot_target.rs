@@ -30,9 +30,10 @@ const ROLL_PITCH_FADE: f32 = 0.5;
 /// liftoff: the roll's turn fades to it and the swing's grows from it.
 /// Faded out to nothing there, a toe still under the clip's floor raised
 /// the whole foot round liftoff and bent a nearly straight knee
-/// (RobotExpressive's flat_native: fidelity 1.22° → 1.14° and pop 13.3° →
-/// 9.1° at 0.3; at 0.1/0.2/0.4/0.5/0.75/1 fidelity 1.19/1.16/1.14/1.15/
-/// 1.26/1.44°, pop 11.6/9.8/10.3/11.5/14.6/17.7°).
+/// (RobotExpressive's flat_native, measured before the analysis capped
+/// its contact band (`AnalysisOptions::contact_height`): fidelity 1.22° →
+/// 1.14° and pop 13.3° → 9.1° at 0.3; at 0.1/0.2/0.4/0.5/0.75/1 fidelity
+/// 1.19/1.16/1.14/1.15/1.26/1.44°, pop 11.6/9.8/10.3/11.5/14.6/17.7°).
 const ROLL_PITCH_KEPT: f32 = 0.3;
 
 /// Step 4b for leg `l` at cycle time `t`, after `footprints` has set its
