@@ -378,7 +378,8 @@ fn a_toe_pushed_under_the_floor_as_the_foot_rolls_off_is_turned_out_and_stays_pu
     // the foot out of the floor bent the nearly straight knee (23.5° RMS
     // over the 76 rolling ticks with the tip 0.03 leg or more under); the
     // foot is turned out of it instead (12.7° with the turn faded out by
-    // liftoff, 9.1° with a share of it kept through liftoff), and set on
+    // liftoff, 9.1° with a share of it kept through liftoff; 9.25° since
+    // the analysis's contact band moved the key times), and set on
     // its footprint by the turned base, so the tip it
     // rolls on neither sinks, nor floats, nor slides (turned about the
     // ankle and set by the clip's base, it floated 0.04 leg up and 0.04
@@ -434,6 +435,8 @@ fn the_feet_leave_the_ground_turned_part_way_out_of_the_floor() {
     // either side of each liftoff the knee's RMS departure from the clip
     // went from 11.7° to 9.1°, and the solver's turn of the foot changes
     // in a tick there about as much as before (at most 13.1° → 13.6°).
+    // (Since the analysis's contact band moved the key times: 8.95°, and
+    // at most 9.1°.)
     use footfall::solver::LegPhase;
     let loco = setup("RobotExpressive.glb");
     let legs = loco.rig.legs.len();
