@@ -2,20 +2,16 @@
 //! RobotExpressive), with their legs detected as a user's would be.
 //!
 //! The cells in `NOT_YET` do not meet every bar yet; the closing note of
-//! issue 4 gives their figures and why. In short: fidelity on flat ground
-//! is held back by the clips themselves (the Fox's four paws slide back at
+//! issue 4 gives their figures and why. In short: the Fox's fidelity on
+//! flat ground is held back by its clips (its four paws slide back at
 //! speeds that differ by up to ±20 % even after the body's surge, and its
 //! Walk curls its front paws' toes under its floor early in the swing, so
 //! planting and clearing them takes IK: in the swing, a nearly straight
 //! foreleg bends at the elbow by tens of degrees to lift a paw by a few
-//! hundredths of a leg; RobotExpressive's
-//! raw clips put a toe up to 151 mm under their own floor as it rolls
-//! off, which near liftoff the IK raises the foot by at its nearly
-//! straight knee), and
-//! RobotExpressive's foot is 0.81
-//! leg lengths long: going up treads 0.35 leg lengths deep it can rest
-//! flat only on its toe end, the heel over the tread below (float). As in
-//! `eval.rs`, the list can only shrink:
+//! hundredths of a leg), and RobotExpressive's foot is 0.81 leg lengths
+//! long: going up treads 0.35 leg lengths deep it can rest flat only on
+//! its toe end, the heel over the tread below (float). As in `eval.rs`,
+//! the list can only shrink:
 //! `real_models_meet_the_bars_where_they_can` fails once a listed cell
 //! passes.
 
@@ -34,7 +30,6 @@ const MODELS: [&str; 2] = ["Fox.glb", "RobotExpressive.glb"];
 
 const NOT_YET: &[(&str, &str)] = &[
     ("Fox.glb", "flat_native"),
-    ("RobotExpressive.glb", "flat_native"),
     ("RobotExpressive.glb", "stairs_up"),
 ];
 
@@ -498,5 +493,94 @@ fn the_feet_leave_the_ground_turned_part_way_out_of_the_floor() {
     assert!(
         turn_max < 14.5,
         "the foot's turn changed {turn_max:.1} deg in a tick round liftoff"
+    );
+}
+
+#[test]
+fn a_swing_the_clip_holds_nearly_straight_keeps_the_clips_knee() {
+    // RobotExpressive's Walking reaches its swinging leg forward to 0.998
+    // of its length and more before the strike. The swing's tuck (a swing
+    // out of reach is held to 0.994 of the leg's length, so a locked leg
+    // does not point at its target) bent that knee by up to 12° more than
+    // the clip does; a swing the clip holds straighter than the tuck keeps
+    // the clip's extension. Over the 63 ticks of the second half of a
+    // flight with the animated leg past 0.994 of its length, the knee's
+    // RMS departure from the clip went from 10.0° to 5.9° (what is left:
+    // the two-bone solve's own reserve, 0.999 of the length, and the hips
+    // lowered for the other leg).
+    use footfall::solver::LegPhase;
+    let loco = setup("RobotExpressive.glb");
+    let (mut knee_sq, mut n) = (0.0f64, 0usize);
+    drive(&loco, ScenarioName::FlatNative, |ch, _| {
+        for (i, leg) in loco.rig.legs.iter().enumerate() {
+            if ch.legs[i].phase != LegPhase::Flight || ch.legs[i].progress < 0.5 {
+                continue;
+            }
+            let ms = ch.animated_space();
+            let p = |j: u16| ms.get(j as usize).transform_point3(glam::Vec3::ZERO);
+            let full: f32 = leg
+                .chain
+                .windows(2)
+                .map(|w| p(w[0]).distance(p(w[1])))
+                .sum();
+            let reach = p(leg.chain[0]).distance(p(leg.chain[leg.chain.len() - 1]));
+            if reach < 0.994 * full {
+                continue;
+            }
+            knee_sq += off_the_clip_deg(ch, leg.chain[1]).powi(2);
+            n += 1;
+        }
+    });
+    assert!(n > 10, "only {n} flight ticks with a nearly straight leg");
+    let knee = (knee_sq / n as f64).sqrt();
+    assert!(knee < 7.5, "knee RMS {knee:.2} deg over {n} ticks");
+}
+
+#[test]
+fn a_swing_the_clip_brings_down_to_its_floor_is_not_lifted_off_it() {
+    // The flight's least clearance over the ground (a hundredth of a leg
+    // at mid-swing) is for ground the animator did not see; it is never
+    // more than the clearance the clip gives the foot over its own floor.
+    // RobotExpressive's Walking brings its heel down to the floor a fifth
+    // of a flight before the strike; lifted to the margin there, the ankle
+    // was up to 0.0068 leg above the clip's (over the 21 ticks from 0.7 to
+    // 0.95 of a flight with the foot within 0.01 leg of its floor); now
+    // 0.0000.
+    use footfall::solver::LegPhase;
+    let loco = setup("RobotExpressive.glb");
+    let l = loco.leg_length;
+    let floor = loco.rig.ground_height;
+    let (mut n, mut highest) = (0usize, 0.0f32);
+    let up = glam::Vec3::Y;
+    drive(&loco, ScenarioName::FlatNative, |ch, _| {
+        for (i, leg) in loco.rig.legs.iter().enumerate() {
+            let view = &ch.legs[i];
+            if view.phase != LegPhase::Flight || !(0.7..0.95).contains(&view.progress) {
+                continue;
+            }
+            let ms = ch.animated_space();
+            let heel = ms.get(leg.ankle as usize).transform_point3(leg.heel_offset);
+            let toe = ms
+                .get(leg.toe as usize)
+                .transform_point3(leg.toe_tip_offset);
+            if heel.y.min(toe.y) - floor > 0.01 * l {
+                continue;
+            }
+            n += 1;
+            // The solved ankle over the clip's, in the body's frame.
+            let ankle = |ms: &footfall::ModelSpace| {
+                ms.get(leg.ankle as usize)
+                    .transform_point3(glam::Vec3::ZERO)
+            };
+            // (Above the ground, against the clip's above its floor: the
+            // body may be lowered, which the swing's path does not follow.)
+            let world = ch.root_position + ch.root_orientation * ankle(&ch.model_space);
+            highest = highest.max((world.dot(up) - (ankle(ms).y - floor)) / l);
+        }
+    });
+    assert!(n > 10, "only {n} flight ticks with the foot near its floor");
+    assert!(
+        highest < 0.001,
+        "the swinging ankle rose {highest} leg lengths over the clip's"
     );
 }

@@ -174,8 +174,15 @@ pub(super) fn foot_target(
                 look_ahead: 1.0 - smoothstep(0.5, 0.9, s),
             };
             // The margin fades out at both ends, where the animator's
-            // foot meets the ground.
-            let margin = FLIGHT_MARGIN * loco.leg_length * (std::f32::consts::PI * s).sin();
+            // foot meets the ground, and is never more than the clearance
+            // the clip gives the foot over its own floor: it is for ground
+            // the animator did not see, and a swing the clip brings down
+            // to skim its floor before the strike (RobotExpressive's
+            // Walking, its heel at the floor a fifth of a flight early),
+            // lifted to the margin, bent a nearly straight knee.
+            let animated_clearance = base.y - hang - loco.rig.ground_height;
+            let margin = (FLIGHT_MARGIN * loco.leg_length * (std::f32::consts::PI * s).sin())
+                .min(animated_clearance.max(0.0));
             on_path + up * clearance(ground, &probe, up, margin, gp.max_step_height)
         }
         // Coming down (strike → land), the foot base goes on along the
