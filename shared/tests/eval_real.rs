@@ -584,3 +584,42 @@ fn a_swing_the_clip_brings_down_to_its_floor_is_not_lifted_off_it() {
         "the swinging ankle rose {highest} leg lengths over the clip's"
     );
 }
+
+#[test]
+fn a_swinging_paw_sways_sideways_as_the_clips_does() {
+    // The step shape keeps the clip's sideways sway of the foot (SPEC
+    // 2.10), and the flight path adds it in the step's frame. It was added
+    // mirrored: the Fox's Run swings its front paws out and back in by a
+    // tenth of a leg, so the solved paw went the other way, up to 0.137
+    // leg lengths off the clip's. Straight ahead on flat ground, once the
+    // first steps from standing are done (half a second), the swinging
+    // feet now follow the clip's sideways (within 0.006 leg).
+    use footfall::{eval::DT, solver::LegPhase};
+    let loco = setup("Fox.glb");
+    let l = loco.leg_length;
+    let (mut n, mut widest, mut ticks) = (0usize, 0.0f32, 0usize);
+    drive(&loco, ScenarioName::FlatNative, |ch, last| {
+        // A run's first tick has no previous one.
+        ticks = if last[0].is_none() { 0 } else { ticks + 1 };
+        if (ticks as f32) * DT < 0.5 {
+            return;
+        }
+        for (i, leg) in loco.rig.legs.iter().enumerate() {
+            if ch.legs[i].phase != LegPhase::Flight {
+                continue;
+            }
+            let ankle = |ms: &footfall::ModelSpace| {
+                ms.get(leg.ankle as usize)
+                    .transform_point3(glam::Vec3::ZERO)
+            };
+            let side = ankle(&ch.model_space).x - ankle(ch.animated_space()).x;
+            widest = widest.max(side.abs() / l);
+            n += 1;
+        }
+    });
+    assert!(n > 100, "only {n} flight ticks");
+    assert!(
+        widest < 0.01,
+        "a swinging ankle {widest} leg lengths to the side of the clip's"
+    );
+}

@@ -63,6 +63,11 @@ pub fn obstacle_lift(ends: &FlightEnds, up: Vec3) -> f32 {
 /// strike): the step shape's forward fraction `shape.z` places it between
 /// the ends, its height `shape.y` and sideways sway `shape.x` are added in
 /// the frame of the step, and the obstacle arc on top.
+///
+/// The shape is in the clip's frame turned so the cycle runs along +Z
+/// with +Y up (SPEC 2.10), so its +X is up × forward; the step's frame is
+/// that frame turned to the step's forward and up, and the sway goes along
+/// up × forward too.
 pub fn flight_point(ends: &FlightEnds, up: Vec3, shape: Vec3, s: f32) -> Vec3 {
     let s = if s.is_finite() {
         s.clamp(0.0, 1.0)
@@ -76,12 +81,13 @@ pub fn flight_point(ends: &FlightEnds, up: Vec3, shape: Vec3, s: f32) -> Vec3 {
     let base = ends.from.lerp(ends.to, f);
     let arc =
         2.0 * obstacle_lift(ends, up) / std::f32::consts::PI * (std::f32::consts::PI * s).sin();
-    base + up * (shape.y + arc) - side * shape.x
+    base + up * (shape.y + arc) + side * shape.x
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use glam::Quat;
 
     fn flat(from: Vec3, to: Vec3) -> FlightEnds {
         FlightEnds {
@@ -131,12 +137,36 @@ mod tests {
     }
 
     #[test]
-    fn sideways_sway_is_in_the_step_frame() {
-        // Walking along +X: the step's side axis is up × forward = −Z; a
-        // positive shape x (to the right in the step frame) moves towards +Z.
-        let e = flat(Vec3::ZERO, Vec3::new(1.0, 0.0, 0.0));
-        let p = flight_point(&e, Vec3::Y, Vec3::new(0.05, 0.0, 0.5), 0.5);
-        assert!((p - Vec3::new(0.5, 0.0, 0.05)).length() < 1e-6, "{p}");
+    fn sideways_sway_is_the_clips_turned_to_the_step() {
+        // The shape's frame is the clip's with the cycle along +Z: a step
+        // along +Z keeps the clip's sideways offset as it is.
+        let along_z = flat(Vec3::ZERO, Vec3::new(0.0, 0.0, 1.0));
+        let p = flight_point(&along_z, Vec3::Y, Vec3::new(0.05, 0.0, 0.5), 0.5);
+        assert!((p - Vec3::new(0.05, 0.0, 0.5)).length() < 1e-6, "{p}");
+        // A step along +X is that frame turned a quarter turn about +Y,
+        // which carries +X to −Z.
+        let turn = Quat::from_rotation_y(std::f32::consts::FRAC_PI_2);
+        let along_x = flat(Vec3::ZERO, turn * Vec3::Z);
+        let p = flight_point(&along_x, Vec3::Y, Vec3::new(0.05, 0.0, 0.5), 0.5);
+        let expected = turn * Vec3::new(0.05, 0.0, 0.5);
+        assert!((p - expected).length() < 1e-6, "{p} vs {expected}");
+        assert!((p - Vec3::new(0.5, 0.0, -0.05)).length() < 1e-6, "{p}");
+        // And any heading, and up along −Y (walking on a ceiling, or
+        // under a planet's south pole): the shape turned as a whole.
+        let upside = Quat::from_rotation_x(std::f32::consts::PI) * Quat::from_rotation_y(0.7);
+        let e = FlightEnds {
+            from: Vec3::ZERO,
+            from_normal: upside * Vec3::Y,
+            to: upside * Vec3::Z,
+            to_normal: upside * Vec3::Y,
+        };
+        let shape = Vec3::new(-0.03, 0.1, 0.25);
+        let p = flight_point(&e, upside * Vec3::Y, shape, 0.5);
+        assert!(
+            (p - upside * shape).length() < 1e-5,
+            "{p} vs {}",
+            upside * shape
+        );
     }
 
     #[test]
