@@ -104,4 +104,10 @@ impl ModelSpace {
     pub fn get(&self, i: usize) -> &Affine3A {
         &self.matrices[i]
     }
+
+    /// Joint `i`'s matrix, to change in place (the solver repairs a clip's
+    /// pose in model space before solving from it).
+    pub(crate) fn get_mut(&mut self, i: usize) -> &mut Affine3A {
+        &mut self.matrices[i]
+    }
 }

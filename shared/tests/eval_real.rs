@@ -623,3 +623,63 @@ fn a_swinging_paw_sways_sideways_as_the_clips_does() {
         "a swinging ankle {widest} leg lengths to the side of the clip's"
     );
 }
+
+#[test]
+fn a_paw_curled_under_the_floor_in_the_swing_is_lifted_by_the_whole_leg() {
+    // The Fox's Walk curls its front paws' toes up to 0.04 leg lengths
+    // under its floor early in the swing, the paw hanging nearly straight
+    // down from the wrist. Turned out of the floor about the wrist alone
+    // (and raised at the elbow for what the turn could not do), the leg
+    // went far off the clip there; lifted by every joint of the leg in
+    // proportion to its lever (`ik::lift`), much less, and the paw is
+    // still out of the ground. Over the 109 flight ticks with the clip's
+    // paw more than 0.01 leg under its floor: the leg's joints' (shoulder
+    // to wrist) RMS departure from the clip 12.6° → 6.4°.
+    use footfall::solver::LegPhase;
+    let loco = setup("Fox.glb");
+    let l = loco.leg_length;
+    let floor = loco.rig.ground_height;
+    let sk = &loco.model.skeleton;
+    let mut clip = footfall::ModelSpace::new(sk);
+    let (mut sq, mut joints, mut n, mut deepest) = (0.0f64, 0usize, 0usize, 0.0f32);
+    drive(&loco, ScenarioName::FlatNative, |ch, _| {
+        clip.compute(sk, ch.animated());
+        for (i, leg) in loco.rig.legs.iter().enumerate() {
+            if ch.legs[i].phase != LegPhase::Flight || leg.separate_foot() {
+                continue;
+            }
+            let heel = clip
+                .get(leg.ankle as usize)
+                .transform_point3(leg.heel_offset);
+            let toe = clip
+                .get(leg.toe as usize)
+                .transform_point3(leg.toe_tip_offset);
+            if heel.y.min(toe.y) - floor > -0.01 * l {
+                continue;
+            }
+            n += 1;
+            for &j in &leg.chain {
+                sq += off_the_clip_deg(ch, j).powi(2);
+                joints += 1;
+            }
+            // Both ends over the ground (flat, at height 0).
+            let world = |p: glam::Vec3| ch.root_position + ch.root_orientation * p;
+            let ms = &ch.model_space;
+            let solved = [
+                ms.get(leg.ankle as usize).transform_point3(leg.heel_offset),
+                ms.get(leg.toe as usize)
+                    .transform_point3(leg.toe_tip_offset),
+            ];
+            for p in solved {
+                deepest = deepest.max(-world(p).y / l);
+            }
+        }
+    });
+    assert!(n > 20, "only {n} flight ticks with a paw under the floor");
+    let rms = (sq / joints as f64).sqrt();
+    assert!(rms < 9.0, "leg RMS {rms:.2} deg over {n} ticks");
+    assert!(
+        deepest < 0.002,
+        "a paw {deepest} leg lengths under the ground"
+    );
+}

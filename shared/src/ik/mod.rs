@@ -6,10 +6,12 @@ pub mod caps;
 pub mod chain;
 pub mod foot_pitch;
 pub mod hips;
+pub mod lift;
 pub mod two_bone;
 
 pub use caps::{cap_displacement, cap_rotation};
 pub use chain::{solve_chain, ChainSolution};
 pub use foot_pitch::pitch_out_of_floor;
 pub use hips::{hip_lowering, Reach};
+pub use lift::least_turn_lift;
 pub use two_bone::{solve_two_bone, solve_two_bone_sided, KneeSide, TwoBone, TwoBoneSolution};

@@ -66,16 +66,32 @@ pub(super) fn foot_target(
         LegPhase::Flight => ((t - start) / (b.strike - start).max(1e-4)).clamp(0.0, 1.0),
         _ => 0.0,
     };
+    let progress = view.progress;
+    // In flight, the leg first lifts the foot out of the clip's floor
+    // (`floor_lift`), growing after liftoff and fading before the strike
+    // as the turn below did; the turn kept from the roll fades out as
+    // the lift grows. Where the lift cannot be had, the foot is turned
+    // out of the floor about its ankle, as in the roll.
+    let rolls = b.liftoff - b.lift > 1e-4;
+    let kept = if rolls { ROLL_PITCH_KEPT } else { 0.0 };
+    let grow = smoothstep(0.0, PITCH_FADE, progress);
+    let out = 1.0 - smoothstep(1.0 - PITCH_FADE, 1.0, progress);
+    let lifted = if phase == LegPhase::Flight {
+        super::floor_lift::lift_out_of_floor(loco, ch, l, grow * out, b.foot)
+    } else {
+        None
+    };
+    let view = &mut ch.legs[l];
     let foot = orientation * b.foot;
     // The foot turned to the ground, once per tick: the flight's
     // clearance probes it, the ankle goal (`reach`) is turned by it
     // and the leg solve tilts the foot by it.
     let turn = foot_turn(loco, view, foot, up);
     ch.foot_turn[l] = turn;
-    // In flight, an end of the animated foot under the clip's own
-    // floor is turned out of it about the ankle (the smallest change
-    // that does), within what the tilt to the ground leaves of the max
-    // foot rotation; what is still under is raised (the clearance).
+    // In flight, where the leg could not lift it (above), an end of
+    // the animated foot under the clip's own floor is turned out of it
+    // about the ankle, within what the tilt to the ground leaves of the
+    // max foot rotation; what is still under is raised (the clearance).
     // The turn fades in after liftoff and out before the strike, so
     // the foot does not flip as it leaves or meets the ground.
     // Rolling off (lift → liftoff) too: clips roll the foot about a
@@ -89,14 +105,9 @@ pub(super) fn foot_target(
     // liftoff, the pinned toe pulls the ankle back out of the leg's
     // reach as the body walks on), from which the swing's grows; a
     // foot with no roll starts its swing unturned.
-    let rolls = b.liftoff - b.lift > 1e-4;
     let fade = match phase {
-        LegPhase::Flight => {
-            let s = view.progress;
-            let kept = if rolls { ROLL_PITCH_KEPT } else { 0.0 };
-            let grow = kept + (1.0 - kept) * smoothstep(0.0, PITCH_FADE, s);
-            grow * (1.0 - smoothstep(1.0 - PITCH_FADE, 1.0, s))
-        }
+        LegPhase::Flight if lifted.is_some() => kept * (1.0 - grow) * out,
+        LegPhase::Flight => (kept + (1.0 - kept) * grow) * out,
         LegPhase::Lifting if rolls => {
             let u = ((t - b.lift) / (b.liftoff - b.lift)).clamp(0.0, 1.0);
             1.0 - (1.0 - ROLL_PITCH_KEPT) * smoothstep(1.0 - ROLL_PITCH_FADE, 1.0, u)
@@ -137,7 +148,9 @@ pub(super) fn foot_target(
                 gp.edge_tolerance * b.foot.length().max(1e-3),
                 gp.max_step_height,
             );
-            let on_path = flight_point(&ends, up, shape, s);
+            // (Lifted out of the clip's floor, the base goes with it.)
+            let on_path =
+                flight_point(&ends, up, shape, s) + orientation * lifted.unwrap_or(Vec3::ZERO);
             // Down a long descent the line between the footprints runs
             // above the body: the foot follows its animation down
             // instead of rising to the hips (`step_path::descent`).

@@ -251,7 +251,7 @@ pub(super) fn solve_leg(
 
 /// The index in `chain` of the deepest chain joint among `j` and its
 /// ancestors: the segment whose IK turn carries `j` along.
-fn carrier(sk: &crate::Skeleton, chain: &[u16], j: u16) -> Option<usize> {
+pub(super) fn carrier(sk: &crate::Skeleton, chain: &[u16], j: u16) -> Option<usize> {
     let mut at = Some(j);
     while let Some(x) = at {
         if let Some(i) = chain.iter().position(|&c| c == x) {

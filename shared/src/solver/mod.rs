@@ -5,6 +5,7 @@
 
 mod blend_pose;
 mod cadence;
+mod floor_lift;
 mod foot_base;
 mod foot_target;
 mod footprints;

@@ -119,6 +119,12 @@ pub struct Character {
     pub(super) chain_ori: Vec<Quat>,
     /// Chain joint positions after the IK turns.
     pub(super) chain_new: Vec<Vec3>,
+    /// Scratch for lifting a swinging foot out of the clip's floor
+    /// (`floor_lift`): the chain's joints and the foot's ends, each
+    /// step's turns, and the chain joint that carries each joint.
+    pub(super) lift_points: Vec<Vec3>,
+    pub(super) lift_turns: Vec<Vec3>,
+    pub(super) lift_carrier: Vec<u8>,
     /// Per leg, this tick's blended heel → toe vector at stance.
     pub(super) leg_foot: Vec<Vec3>,
     /// Per leg: its length along the chain in this tick's animated pose.
@@ -204,7 +210,9 @@ impl Character {
         self.leg_foot.get(leg).copied().unwrap_or(Vec3::ZERO)
     }
 
-    /// Model space of [`Character::animated`] (character space).
+    /// Model space of [`Character::animated`] (character space), with a
+    /// swinging foot the clip dips under its own floor lifted out of it
+    /// by its leg, as the solve starts from it (`solver::floor_lift`).
     pub fn animated_space(&self) -> &ModelSpace {
         &self.animated_space
     }
@@ -266,6 +274,9 @@ impl Character {
             chain_pos: vec![Vec3::ZERO; longest],
             chain_ori: vec![Quat::IDENTITY; longest],
             chain_new: vec![Vec3::ZERO; longest],
+            lift_points: vec![Vec3::ZERO; longest + 2],
+            lift_turns: vec![Vec3::ZERO; super::floor_lift::STEPS * longest],
+            lift_carrier: vec![u8::MAX; sk.len()],
             leg_foot: vec![Vec3::Z; loco.rig.legs.len()],
             chain_length: vec![0.0; loco.rig.legs.len()],
             foot_ends: vec![Default::default(); loco.rig.legs.len()],
