@@ -17,7 +17,7 @@
 //! does most of the work. The caller applies them and repeats for what
 //! the linearisation left, or overshot (a step or two).
 
-use glam::Vec3;
+use glam::{Quat, Vec3};
 
 /// Writes into `turns[k]` the turn (axis × angle, radians) of the joint at
 /// `pivots[k]` that together raise `end` by `height` along unit `up`, to
@@ -52,22 +52,23 @@ pub fn least_turn_lift(
     true
 }
 
+/// Applies `turns` down a chain of `points` (the joints the turns are
+/// for, then any points the last one carries, such as the end): each
+/// turn, about its joint as the turns before it have moved it, carries
+/// every point after it.
+pub fn turn_down_chain(points: &mut [Vec3], turns: &[Vec3]) {
+    for (k, turn) in turns.iter().enumerate().take(points.len()) {
+        let q = Quat::from_scaled_axis(*turn);
+        let pivot = points[k];
+        for p in &mut points[k + 1..] {
+            *p = pivot + q * (*p - pivot);
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use glam::Quat;
-
-    /// Applies the turns down a chain of points, the last the end: each
-    /// turn carries every point below its joint.
-    fn apply(points: &mut [Vec3], turns: &[Vec3]) {
-        for (k, t) in turns.iter().enumerate() {
-            let q = Quat::from_scaled_axis(*t);
-            let pivot = points[k];
-            for p in &mut points[k + 1..] {
-                *p = pivot + q * (*p - pivot);
-            }
-        }
-    }
 
     #[test]
     fn raises_the_end_by_the_height_to_first_order() {
@@ -89,7 +90,7 @@ mod tests {
             1e-3,
             &mut turns
         ));
-        apply(&mut points, &turns);
+        turn_down_chain(&mut points, &turns);
         assert!((rise(&points) - 0.01).abs() < 5e-4, "{}", rise(&points));
         // A second step takes the rest.
         let left = 0.01 - rise(&points);
@@ -101,7 +102,7 @@ mod tests {
             1e-3,
             &mut turns
         ));
-        apply(&mut points, &turns);
+        turn_down_chain(&mut points, &turns);
         assert!((rise(&points) - 0.01).abs() < 1e-5, "{}", rise(&points));
         // The segments keep their lengths.
         for k in 0..3 {

@@ -36,9 +36,9 @@ const MIN_LEVER: f32 = 0.01;
 /// stance heel → toe vector its base is measured by), or `None`, leaving
 /// the pose as it was, where the turns cannot get there, and the caller
 /// turns the foot about its ankle instead: no lever (the leg straight
-/// above the end), or a lift
-/// the linearisation does not reach within [`STEPS`] (a leg folded with
-/// its foot hanging straight down), or that pushes the other end under.
+/// above the end), or a lift the linearisation does not reach within
+/// [`STEPS`] (a leg folded with its foot hanging straight down), or that
+/// pushes the other end under.
 /// Also `None` for a foot the chain does not carry (a separate joint the
 /// leg solve places itself, as RobotExpressive's): tried there, with the
 /// foot carried by the chain's tip, its flat_native fidelity went from
@@ -92,7 +92,7 @@ pub(super) fn lift_out_of_floor(
         ) {
             return None;
         }
-        turn_down_chain(points, turns);
+        crate::ik::lift::turn_down_chain(points, turns);
         steps += 1;
     }
     let rise = points[low].y - start;
@@ -101,22 +101,18 @@ pub(super) fn lift_out_of_floor(
         return None;
     }
 
-    // The same turns on the pose: each carries every joint its chain
-    // joint carries (the deepest chain joint above a joint, or itself).
-    let sk = &loco.model.skeleton;
-    for (j, c) in ch.lift_carrier.iter_mut().enumerate() {
-        *c = super::leg_ik::carrier(sk, &leg.chain, j as u16).map_or(u8::MAX, |k| k as u8);
-    }
+    // The same turns on the pose: each turns every joint its chain joint
+    // carries.
     for step in ch.lift_turns[..steps * m].chunks_exact(m) {
         for (k, turn) in step.iter().enumerate() {
             let pivot = Vec3::from(ch.animated_space.get(leg.chain[k] as usize).translation);
             let about = Affine3A::from_translation(pivot)
                 * Affine3A::from_quat(Quat::from_scaled_axis(*turn))
                 * Affine3A::from_translation(-pivot);
-            for (j, &c) in ch.lift_carrier.iter().enumerate() {
-                if c != u8::MAX && c as usize >= k {
-                    let moved = about * *ch.animated_space.get(j);
-                    *ch.animated_space.get_mut(j) = moved;
+            for &(j, c) in &loco.carried[l] {
+                if c as usize >= k {
+                    let moved = about * *ch.animated_space.get(j as usize);
+                    *ch.animated_space.get_mut(j as usize) = moved;
                 }
             }
         }
@@ -124,17 +120,4 @@ pub(super) fn lift_out_of_floor(
     let before = animated_base(&ends, leg, foot);
     ch.foot_ends[l] = FootEnds::of(&ch.animated_space, leg);
     Some(animated_base(&ch.foot_ends[l], leg, foot) - before)
-}
-
-/// Applies one step's `turns` down the chain of `points` (the chain's
-/// joints, then points its last joint carries): each turn, about its
-/// joint as the turns before have moved it, carries every point after.
-fn turn_down_chain(points: &mut [Vec3], turns: &[Vec3]) {
-    for (k, turn) in turns.iter().enumerate() {
-        let q = Quat::from_scaled_axis(*turn);
-        let pivot = points[k];
-        for p in &mut points[k + 1..] {
-            *p = pivot + q * (*p - pivot);
-        }
-    }
 }

@@ -44,6 +44,10 @@ pub struct Locomotion {
     /// over the toe tip; rest pose): the point the leg's weight comes down
     /// on. Stepping up over a crest, the foot lies on the surface under it.
     pub ankle_along_foot: Vec<f32>,
+    /// Per leg, every joint its chain carries and the index in the chain
+    /// of the deepest chain joint above it (or itself): what turning
+    /// that chain joint moves (`floor_lift`).
+    pub carried: Vec<Vec<(u16, u8)>>,
 }
 
 impl Locomotion {
@@ -108,6 +112,18 @@ impl Locomotion {
         let leg_length = rest_leg_length(&model, &rig);
         let knee_directions = knee_directions(&model, &rig, &analyses);
         let ankle_along_foot = ankle_along_foot(&model, &rig);
+        let carried = rig
+            .legs
+            .iter()
+            .map(|leg| {
+                (0..model.skeleton.len() as u16)
+                    .filter_map(|j| {
+                        let k = super::leg_ik::carrier(&model.skeleton, &leg.chain, j)?;
+                        Some((j, u8::try_from(k).ok()?))
+                    })
+                    .collect()
+            })
+            .collect();
         let hip_height = rest_hip_height(&model, &rig);
         let lateral_stride = motions
             .motions()
@@ -134,6 +150,7 @@ impl Locomotion {
             leg_length,
             knee_directions,
             ankle_along_foot,
+            carried,
             hip_height,
             lateral_stride,
         })

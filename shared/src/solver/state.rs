@@ -120,11 +120,10 @@ pub struct Character {
     /// Chain joint positions after the IK turns.
     pub(super) chain_new: Vec<Vec3>,
     /// Scratch for lifting a swinging foot out of the clip's floor
-    /// (`floor_lift`): the chain's joints and the foot's ends, each
-    /// step's turns, and the chain joint that carries each joint.
+    /// (`floor_lift`): the chain's joints and the foot's ends, and each
+    /// step's turns.
     pub(super) lift_points: Vec<Vec3>,
     pub(super) lift_turns: Vec<Vec3>,
-    pub(super) lift_carrier: Vec<u8>,
     /// Per leg, this tick's blended heel → toe vector at stance.
     pub(super) leg_foot: Vec<Vec3>,
     /// Per leg: its length along the chain in this tick's animated pose.
@@ -276,7 +275,6 @@ impl Character {
             chain_new: vec![Vec3::ZERO; longest],
             lift_points: vec![Vec3::ZERO; longest + 2],
             lift_turns: vec![Vec3::ZERO; super::floor_lift::STEPS * longest],
-            lift_carrier: vec![u8::MAX; sk.len()],
             leg_foot: vec![Vec3::Z; loco.rig.legs.len()],
             chain_length: vec![0.0; loco.rig.legs.len()],
             foot_ends: vec![Default::default(); loco.rig.legs.len()],
