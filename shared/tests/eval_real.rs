@@ -119,6 +119,15 @@ fn off_the_clip_deg(ch: &footfall::solver::Character, j: u16) -> f64 {
         .to_degrees() as f64
 }
 
+/// Leg `leg`'s heel and toe tip in the pose `ms` (character space).
+fn foot_ends(ms: &footfall::ModelSpace, leg: &footfall::Leg) -> [glam::Vec3; 2] {
+    [
+        ms.get(leg.ankle as usize).transform_point3(leg.heel_offset),
+        ms.get(leg.toe as usize)
+            .transform_point3(leg.toe_tip_offset),
+    ]
+}
+
 /// RobotExpressive's Walking clip: the scenarios walk on it alone once
 /// started.
 fn walking(loco: &Locomotion) -> &footfall::analysis::ClipAnalysis {
@@ -234,10 +243,7 @@ fn a_toe_under_the_clips_floor_is_turned_out_of_it_not_lifted() {
             if ch.legs[i].phase != LegPhase::Flight || ch.legs[i].progress < 0.05 {
                 continue;
             }
-            let toe = |ms: &footfall::ModelSpace| {
-                ms.get(leg.toe as usize)
-                    .transform_point3(leg.toe_tip_offset)
-            };
+            let toe = |ms: &footfall::ModelSpace| foot_ends(ms, leg)[1];
             if toe(ch.animated_space()).y - floor > -0.03 * l {
                 continue;
             }
@@ -388,10 +394,7 @@ fn a_toe_pushed_under_the_floor_as_the_foot_rolls_off_is_turned_out_and_stays_pu
     let mut start: Vec<Option<glam::Vec3>> = vec![None; loco.rig.legs.len()];
     drive(&loco, ScenarioName::FlatNative, |ch, _| {
         for (i, leg) in loco.rig.legs.iter().enumerate() {
-            let toe = |ms: &footfall::ModelSpace| {
-                ms.get(leg.toe as usize)
-                    .transform_point3(leg.toe_tip_offset)
-            };
+            let toe = |ms: &footfall::ModelSpace| foot_ends(ms, leg)[1];
             if ch.legs[i].phase != LegPhase::Lifting {
                 start[i] = None;
                 continue;
@@ -559,10 +562,7 @@ fn a_swing_the_clip_brings_down_to_its_floor_is_not_lifted_off_it() {
                 continue;
             }
             let ms = ch.animated_space();
-            let heel = ms.get(leg.ankle as usize).transform_point3(leg.heel_offset);
-            let toe = ms
-                .get(leg.toe as usize)
-                .transform_point3(leg.toe_tip_offset);
+            let [heel, toe] = foot_ends(ms, leg);
             if heel.y.min(toe.y) - floor > 0.01 * l {
                 continue;
             }
@@ -648,12 +648,7 @@ fn a_paw_curled_under_the_floor_in_the_swing_is_lifted_by_the_whole_leg() {
             if ch.legs[i].phase != LegPhase::Flight || leg.separate_foot() {
                 continue;
             }
-            let heel = clip
-                .get(leg.ankle as usize)
-                .transform_point3(leg.heel_offset);
-            let toe = clip
-                .get(leg.toe as usize)
-                .transform_point3(leg.toe_tip_offset);
+            let [heel, toe] = foot_ends(&clip, leg);
             if heel.y.min(toe.y) - floor > -0.01 * l {
                 continue;
             }
@@ -664,13 +659,7 @@ fn a_paw_curled_under_the_floor_in_the_swing_is_lifted_by_the_whole_leg() {
             }
             // Both ends over the ground (flat, at height 0).
             let world = |p: glam::Vec3| ch.root_position + ch.root_orientation * p;
-            let ms = &ch.model_space;
-            let solved = [
-                ms.get(leg.ankle as usize).transform_point3(leg.heel_offset),
-                ms.get(leg.toe as usize)
-                    .transform_point3(leg.toe_tip_offset),
-            ];
-            for p in solved {
+            for p in foot_ends(&ch.model_space, leg) {
                 deepest = deepest.max(-world(p).y / l);
             }
         }
