@@ -190,6 +190,18 @@ fn robot_walking_and_running() {
     }
 }
 
+/// A leg's full contact (land → lift) of `n` samples: each sample's
+/// offset from stance and its index.
+fn full_contact(
+    l: &footfall::analysis::LegCycle,
+    n: usize,
+) -> impl Iterator<Item = (isize, usize)> {
+    let st = (l.stance_time * n as f32).round() as isize;
+    let first = ((l.land_time - 1.0) * n as f32).ceil() as isize;
+    let last = (l.lift_time * n as f32).floor() as isize;
+    (first..=last).map(move |j| (j, (st + j).rem_euclid(n as isize) as usize))
+}
+
 /// Each leg's RMS departure (× leg length) of its base from steady motion
 /// with the ground over its full contact (land → lift), with the body's
 /// surge added `sign` times (0: as analysed, -1: as the clip has it).
@@ -200,12 +212,8 @@ fn planted_unsteadiness(a: &ClipAnalysis, sign: f32, leg_length: f32) -> Vec<f32
         .iter()
         .zip(&a.curves)
         .map(|(l, c)| {
-            let st = (l.stance_time * n as f32).round() as isize;
-            let first = ((l.land_time - 1.0) * n as f32).ceil() as isize;
-            let last = (l.lift_time * n as f32).floor() as isize;
-            let r: Vec<Vec3> = (first..=last)
-                .map(|j| {
-                    let i = (st + j).rem_euclid(n as isize) as usize;
+            let r: Vec<Vec3> = full_contact(l, n)
+                .map(|(j, i)| {
                     let p = c.base[i] + a.surge.get(i).copied().unwrap_or(Vec3::ZERO) * sign;
                     Vec3::new(p.x, 0.0, p.z) - g * j as f32
                 })
@@ -215,6 +223,29 @@ fn planted_unsteadiness(a: &ClipAnalysis, sign: f32, leg_length: f32) -> Vec<f32
                 / leg_length
         })
         .collect()
+}
+
+/// How far the planted feet stand off the floor: per leg, the mean over
+/// its contact (land to lift) of its lower end's height, the curves
+/// carried by `1 + sign` times the surge (`a.curves` are carried once:
+/// -1 undoes it); the mean of the legs' magnitudes.
+fn off_the_floor(a: &ClipAnalysis, sign: f32) -> f32 {
+    let n = a.samples;
+    let per_leg: Vec<f32> = a
+        .legs
+        .iter()
+        .zip(&a.curves)
+        .map(|(l, c)| {
+            let h: Vec<f32> = full_contact(l, n)
+                .map(|(_, i)| {
+                    let lift = a.surge.get(i).map_or(0.0, |v| v.y) * sign;
+                    c.heel[i].y.min(c.toe[i].y) + lift
+                })
+                .collect();
+            (h.iter().sum::<f32>() / h.len() as f32).abs()
+        })
+        .collect();
+    per_leg.iter().sum::<f32>() / per_leg.len() as f32
 }
 
 /// Calls `f(file, clip, rig, leg length, analysis)` for both files' walk
@@ -250,9 +281,21 @@ fn the_bodys_surge_steadies_every_planted_foot() {
             largest <= 0.25 * leg_length + 1e-4,
             "{file} {clip}: {largest}"
         );
+        // Centred along the ground; up and down it stands the feet on
+        // the floor, so it is not.
         let mean = a.surge.iter().sum::<Vec3>() / a.samples as f32;
-        assert!(mean.length() < 1e-4 * leg_length, "{file} {clip}: {mean}");
-        assert!(a.surge.iter().all(|v| v.y == 0.0 && v.is_finite()));
+        assert!(
+            mean.with_y(0.0).length() < 1e-4 * leg_length,
+            "{file} {clip}: {mean}"
+        );
+        assert!(a.surge.iter().all(|v| v.is_finite()));
+        let before = off_the_floor(&a, -1.0) / leg_length;
+        let after = off_the_floor(&a, 0.0) / leg_length;
+        println!("{file} {clip}: planted feet off the floor {before:.4} -> {after:.4} legs");
+        // Walks: 0.005–0.011 leg lengths to under 0.001; the Fox's Run
+        // 0.037 to 0.006; RobotExpressive's Running, whose contacts are
+        // a few samples of a foot still coming down, 0.012 to 0.010.
+        assert!(after < 0.9 * before, "{file} {clip}: {before} -> {after}");
         let before = planted_unsteadiness(&a, -1.0, leg_length);
         let after = planted_unsteadiness(&a, 0.0, leg_length);
         for (i, (b, f)) in before.iter().zip(&after).enumerate() {

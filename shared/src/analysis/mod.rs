@@ -141,9 +141,9 @@ pub struct ClipAnalysis {
     /// Marker curves for plots and debug views, `[leg][sample]` (carried
     /// by `surge`).
     pub curves: Vec<sampling::LegCurves>,
-    /// The body's offset per sample (character space, horizontal) that
-    /// keeps the planted feet moving steadily ([`surge`]); empty when the
-    /// clip needs none. The solver adds it to the pose's root.
+    /// The body's offset per sample (character space) that keeps the
+    /// planted feet moving steadily and on the floor ([`surge`]); empty
+    /// when the clip needs none. The solver adds it to the pose's root.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub surge: Vec<Vec3>,
 }

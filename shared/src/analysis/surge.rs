@@ -1,6 +1,6 @@
-//! The body's surge: a periodic horizontal offset of the whole body over
-//! the cycle that keeps the animator's planted feet moving with the
-//! ground at one steady speed.
+//! The body's surge: a periodic offset of the whole body over the cycle
+//! that keeps the animator's planted feet moving with the ground at one
+//! steady speed, and standing on the floor.
 //!
 //! The method (SPEC §2) reads a cycle as feet that slide back under an
 //! in-place body at the ground's speed while planted, and the run-time
@@ -25,6 +25,19 @@
 //! Where the feet disagree (both down, sliding at different speeds) the
 //! average leaves the rest to the IK, as before. Clips whose feet already
 //! move steadily (the built-in characters) get an offset of ~0.
+//!
+//! The same holds for height. SPEC §0 gives one floor for all of a
+//! character's clips, but a clip rarely plants every foot on it: the
+//! Fox's Run presses its paws through it by 0.006 to 0.066 leg lengths
+//! (median per paw), RobotExpressive's Walking plants its left foot 0.017
+//! over it and its right 0.005 under. Left to the IK, each such foot is
+//! pushed down or pulled up for the whole of its stance, the leg bent or
+//! stretched off the animator's pose by that much. So the offset also
+//! lowers or raises the body by the height of the planted feet's lower
+//! ends (the one standing: a heel, or a toe as the foot rolls), averaged
+//! the same way; unlike the horizontal offset it is not centred, since
+//! where the floor is matters. Between two contacts at different heights
+//! the body moves from one to the other as the weight passes.
 
 use super::{sampling::LegCurves, LegCycle};
 use crate::math::flat;
@@ -34,8 +47,9 @@ use glam::Vec3;
 /// fraction, so the offset does not jump where a foot strikes flat.
 const MIN_RAMP: f32 = 0.05;
 
-/// The offset per sample (character space, horizontal; `n` samples, mean
+/// The offset per sample (character space; `n` samples, horizontal mean
 /// zero), for curves whose bases are filled in and the legs' key times.
+/// Heights in `curves` are over the floor.
 /// `ground` is the ground's motion under a planted foot per sample (the
 /// negated cycle velocity per sample). `smooth` is the smoothing radius in
 /// samples. Empty when no foot is ever down.
@@ -45,10 +59,14 @@ pub fn surge(curves: &[LegCurves], legs: &[LegCycle], ground: Vec3, smooth: usiz
         return Vec::new();
     }
     let ground = flat(ground);
-    let mut sum = vec![Vec3::ZERO; n];
-    let mut weight = vec![0.0f32; n];
+    // Along the ground and up, each weighted sum of the feet's asks.
+    let mut along = (vec![Vec3::ZERO; n], vec![0.0f32; n]);
+    let mut up = (vec![Vec3::ZERO; n], vec![0.0f32; n]);
     let mut need = Vec::with_capacity(n);
     for (c, k) in curves.iter().zip(legs) {
+        if c.base.len() != n || c.heel.len() != n || c.toe.len() != n {
+            continue;
+        }
         let stance = (k.stance_time * n as f32).round() as usize % n;
         // The contact from strike (before stance) to liftoff (after), in
         // samples from stance; full weight from land to lift.
@@ -78,6 +96,12 @@ pub fn surge(curves: &[LegCurves], legs: &[LegCycle], ground: Vec3, smooth: usiz
             need.push((at(j), w, r));
             mean += r * w;
             total += w;
+            // Up: the foot's lower end (the one standing, or touching
+            // down or rolling off) onto the floor. Its height does matter,
+            // so it is not centred.
+            let (heel, toe) = (c.heel[at(j)], c.toe[at(j)]);
+            up.0[at(j)] -= Vec3::Y * heel.y.min(toe.y) * w;
+            up.1[at(j)] += w;
         }
         if total <= 0.0 {
             continue;
@@ -86,36 +110,18 @@ pub fn surge(curves: &[LegCurves], legs: &[LegCycle], ground: Vec3, smooth: usiz
         // is: centre its asks on zero.
         let mean = mean / total;
         for &(i, w, r) in &need {
-            sum[i] += (r - mean) * w;
-            weight[i] += w;
+            along.0[i] += (r - mean) * w;
+            along.1[i] += w;
         }
     }
-    let known: Vec<usize> = (0..n).filter(|&i| weight[i] > 1e-3).collect();
-    if known.is_empty() {
+    let Some(along) = bridged(&along.0, &along.1) else {
         return Vec::new();
-    }
-    let mut out: Vec<Vec3> = (0..n)
-        .map(|i| {
-            if weight[i] > 1e-3 {
-                sum[i] / weight[i]
-            } else {
-                Vec3::ZERO
-            }
-        })
-        .collect();
-    // Across flights (no foot down): a straight line between the offsets
-    // either side, cyclically.
-    for (a, &i) in known.iter().enumerate() {
-        let j = known[(a + 1) % known.len()];
-        let gap = (j + n - i) % n;
-        let gap = if gap == 0 { n } else { gap };
-        for s in 1..gap {
-            let u = s as f32 / gap as f32;
-            out[(i + s) % n] = out[i].lerp(out[j], u);
-        }
-    }
+    };
+    let up = bridged(&up.0, &up.1).unwrap_or_else(|| vec![Vec3::ZERO; n]);
+    let mut out: Vec<Vec3> = along.iter().zip(&up).map(|(a, u)| *a + *u).collect();
     // Smoothed over the key spacing (a triangular filter, cyclic), then
-    // centred so the body's mean position is the clip's.
+    // centred horizontally so the body's mean position over the ground is
+    // the clip's.
     let r = smooth.min(n / 4) as isize;
     if r > 0 {
         let src = out.clone();
@@ -129,11 +135,41 @@ pub fn surge(curves: &[LegCurves], legs: &[LegCycle], ground: Vec3, smooth: usiz
             *o = s / w;
         }
     }
-    let mean = out.iter().sum::<Vec3>() / n as f32;
+    let mean = (out.iter().sum::<Vec3>() / n as f32).with_y(0.0);
     for o in &mut out {
         *o -= mean;
     }
     out
+}
+
+/// Each sample's weighted mean (`sum / weight`) where any foot asks, and
+/// across the gaps (a flight: no foot down) a straight line between the
+/// offsets either side, cyclically. `None` when no sample has a weight.
+fn bridged(sum: &[Vec3], weight: &[f32]) -> Option<Vec<Vec3>> {
+    let n = sum.len();
+    let known: Vec<usize> = (0..n).filter(|&i| weight[i] > 1e-3).collect();
+    if known.is_empty() {
+        return None;
+    }
+    let mut out: Vec<Vec3> = (0..n)
+        .map(|i| {
+            if weight[i] > 1e-3 {
+                sum[i] / weight[i]
+            } else {
+                Vec3::ZERO
+            }
+        })
+        .collect();
+    for (a, &i) in known.iter().enumerate() {
+        let j = known[(a + 1) % known.len()];
+        let gap = (j + n - i) % n;
+        let gap = if gap == 0 { n } else { gap };
+        for s in 1..gap {
+            let u = s as f32 / gap as f32;
+            out[(i + s) % n] = out[i].lerp(out[j], u);
+        }
+    }
+    Some(out)
 }
 
 /// The offset at clip fraction `u` (cyclic, linear between samples); zero
@@ -178,16 +214,37 @@ mod tests {
     }
 
     /// A foot planted from 0.7 to 0.3 of the cycle (stance at 0), sliding
-    /// back along -Z by `slide(t)` and swinging forward in between.
+    /// back along -Z by `slide(t)` and swinging forward in between, on the
+    /// floor.
     fn leg(n: usize, stance: usize, slide: impl Fn(f32) -> f32) -> LegCurves {
-        let base = (0..n)
-            .map(|i| {
-                let t = ((i + n - stance) % n) as f32 / n as f32;
-                let t = if t > 0.5 { t - 1.0 } else { t };
-                Vec3::new(0.0, 0.0, slide(t))
-            })
+        standing_at(n, stance, slide, |_| 0.0)
+    }
+
+    /// [`leg`] with the foot's heel at `height(t)` (its toe a centimetre
+    /// higher), t from stance in -0.5..0.5.
+    fn standing_at(
+        n: usize,
+        stance: usize,
+        slide: impl Fn(f32) -> f32,
+        height: impl Fn(f32) -> f32,
+    ) -> LegCurves {
+        let t = |i: usize| {
+            let t = ((i + n - stance) % n) as f32 / n as f32;
+            if t > 0.5 {
+                t - 1.0
+            } else {
+                t
+            }
+        };
+        let base: Vec<Vec3> = (0..n)
+            .map(|i| Vec3::new(0.0, height(t(i)), slide(t(i))))
             .collect();
         LegCurves {
+            heel: base.iter().map(|b| *b - Vec3::Z * 0.05).collect(),
+            toe: base
+                .iter()
+                .map(|b| *b + Vec3::new(0.0, 0.01, 0.1))
+                .collect(),
             base,
             ..Default::default()
         }
@@ -243,6 +300,53 @@ mod tests {
         let mean = s.iter().sum::<Vec3>() / n as f32;
         assert!(mean.length() < 1e-5);
         assert!(s.iter().all(|v| v.y == 0.0 && v.is_finite()));
+    }
+
+    #[test]
+    fn feet_that_stand_off_the_floor_are_put_on_it_by_the_body() {
+        // A walk whose left foot stands 0.02 over the floor and right 0.01
+        // under it (each down 0.3 either side of its stance, half a cycle
+        // apart), sliding steadily: the body comes down 0.02 while only
+        // the left is down, up 0.01 while only the right is, and passes
+        // between the two while both are; not centred on zero.
+        let n = 200;
+        let g = -0.01;
+        let steady = |t: f32| g * t * n as f32;
+        let left = standing_at(n, 0, steady, |_| 0.02);
+        let right = standing_at(n, 100, steady, |_| -0.01);
+        let s = surge(
+            &[left.clone(), right.clone()],
+            &[
+                times(n, 0, 0.3, 0.32, 0.68, 0.7),
+                times(n, 100, 0.3, 0.32, 0.68, 0.7),
+            ],
+            Vec3::Z * g,
+            0,
+        );
+        assert_eq!(s.len(), n);
+        // The left is in contact from -0.32 to 0.32 of the cycle, the
+        // right from 0.18 to 0.82: only the left from -0.18 to 0.18.
+        for j in -15..=15isize {
+            let i = j.rem_euclid(n as isize) as usize;
+            let standing = left.heel[i].y + s[i].y;
+            assert!(standing.abs() < 1e-5, "left at {j}: {standing}");
+            assert!(s[i].x.abs() < 1e-6 && s[i].z.abs() < 1e-4, "{:?}", s[i]);
+        }
+        for (j, (heel, offset)) in right.heel.iter().zip(&s).enumerate().take(116).skip(85) {
+            let standing = heel.y + offset.y;
+            assert!(standing.abs() < 1e-5, "right at {j}: {standing}");
+        }
+        // Both down (0.18 to 0.32): in between, moving from the one
+        // height to the other.
+        for j in 41..=59 {
+            assert!(s[j].y > -0.02 && s[j].y < 0.01, "{j}: {}", s[j].y);
+            assert!(
+                s[j + 1].y >= s[j].y - 1e-6,
+                "{j}: {} {}",
+                s[j].y,
+                s[j + 1].y
+            );
+        }
     }
 
     #[test]
