@@ -8,6 +8,8 @@
 //! silently: `not_yet_is_still_not_met` fails as soon as one of them
 //! passes, so the list only ever shrinks.
 
+mod common;
+
 use footfall::{
     demo,
     eval::{evaluate, Bars, Metrics, Mode, ScenarioName},
@@ -118,46 +120,10 @@ fn every_swing_leaves_its_footprint_and_lands_where_it_was_heading() {
     // leg in one tick, a 74° pop). Whatever the blend does, a foot that
     // leaves the ground swings from where it stood, and one that comes
     // down lands where it was heading.
-    use footfall::{
-        eval::{build, Driver, Scale, DT},
-        solver::{tick, Character, LegPhase},
-    };
     for name in ["biped", "quadruped", "hexapod"] {
         let loco = setup(name);
-        let scale = Scale::of(&loco).unwrap();
         for scenario in [ScenarioName::SpeedSweep, ScenarioName::StopAndGo] {
-            let (mut takeoffs, mut landings) = (0usize, 0usize);
-            for r in &build(scenario, &scale).unwrap() {
-                let mut ch = Character::new(&loco).unwrap();
-                let mut driver = Driver::new(&r.script, r.ground.as_ref(), r.up);
-                let mut input = driver.input(DT);
-                let mut last = None::<Vec<footfall::solver::LegView>>;
-                loop {
-                    tick(&loco, &mut ch, &input, r.ground.as_ref());
-                    for (l, (before, now)) in last.iter().flatten().zip(&ch.legs).enumerate() {
-                        let air = |v: &footfall::solver::LegView| v.phase == LegPhase::Flight;
-                        if !air(before) && air(now) {
-                            takeoffs += 1;
-                            assert_eq!(
-                                now.previous, before.footprint,
-                                "{name} {scenario}: leg {l} swings from elsewhere"
-                            );
-                        }
-                        if air(before) && !air(now) && !now.parked {
-                            landings += 1;
-                            assert_eq!(
-                                now.footprint.heel, before.next.heel,
-                                "{name} {scenario}: leg {l} lands elsewhere"
-                            );
-                        }
-                    }
-                    last = Some(ch.legs.clone());
-                    if driver.finished() {
-                        break;
-                    }
-                    input = driver.step(DT);
-                }
-            }
+            let (takeoffs, landings) = common::steps_join_up(&loco, scenario, name);
             assert!(takeoffs > 10 && landings > 10, "{name} {scenario}");
         }
     }

@@ -725,3 +725,21 @@ fn a_foot_the_clip_plants_off_the_floor_is_put_on_it_by_the_body() {
         "planted chain RMS {rms:.2} deg over {n} joint-ticks"
     );
 }
+
+#[test]
+fn every_real_swing_leaves_its_footprint_and_lands_where_it_was_heading() {
+    // As `eval::every_swing_leaves_its_footprint_and_lands_where_it_was_heading`
+    // on the built-ins, at the other end of the step: less weight on a
+    // cycle that strikes late carried the Fox's blended strike back past a
+    // hind paw's clock as it swept from its Walk to its Run; the clock
+    // never crossed it, the paw landed on the footprint it had left (4.5
+    // leg lengths behind its hip) and the body dropped half a leg
+    // (speed_sweep: skate 0.90 mm, reach failures 1.25 %).
+    for file in MODELS {
+        let loco = setup(file);
+        for scenario in [ScenarioName::SpeedSweep, ScenarioName::StopAndGo] {
+            let (takeoffs, landings) = common::steps_join_up(&loco, scenario, file);
+            assert!(takeoffs > 10 && landings > 10, "{file} {scenario}");
+        }
+    }
+}

@@ -213,7 +213,19 @@ pub(super) fn footprints(
                 view.next = wanted;
             }
         }
-        if b.cycling && crossed(b.strike) && !view.parked {
+        // Likewise at the other end: less weight on a cycle that strikes
+        // late can carry the strike back past the clock. Coming down out
+        // of the air is the step's end all the same (else the foot lands
+        // on the footprint it left, a stride back: the Fox sweeping from
+        // its Walk to its Run landed a hind paw 4.5 leg lengths behind
+        // its hip and the body dropped half a leg).
+        let came_down = !jumped
+            && view.phase == LegPhase::Flight
+            && matches!(
+                leg_phase(view, ch.released[l], t, &b),
+                LegPhase::Landing | LegPhase::Planted
+            );
+        if b.cycling && (crossed(b.strike) || came_down) && !view.parked {
             view.footprint = view.next;
         }
     }
