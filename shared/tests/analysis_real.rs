@@ -333,3 +333,35 @@ fn every_foot_is_down_at_its_land_time() {
         }
     });
 }
+
+#[test]
+fn each_clip_is_read_from_its_own_floor() {
+    // The Fox's Run presses its planted paws through the floor its Walk
+    // stands on; read from that floor, its paws counted as down long
+    // after they began to rise. Each clip's floor is measured and its
+    // markers read from it (`analysis::floor`).
+    each_cycle(|file, clip, _, leg_length, a| {
+        let floor = a.floor_m / leg_length;
+        println!("{file} {clip}: floor {floor:.4} legs");
+        match (file, clip) {
+            ("Fox.glb", "Run") => assert!((-0.06..-0.03).contains(&floor), "{floor}"),
+            ("Fox.glb", "Walk") => assert!(floor.abs() < 0.01, "{floor}"),
+            _ => assert!(floor.abs() < 0.03, "{file} {clip}: {floor}"),
+        }
+        // Read from it (the surge's part taken back out), the contacts
+        // stand around zero.
+        let mut h: Vec<f32> = a
+            .legs
+            .iter()
+            .zip(&a.curves)
+            .flat_map(|(l, c)| {
+                full_contact(l, a.samples)
+                    .map(|(_, i)| c.heel[i].y.min(c.toe[i].y) - a.surge.get(i).map_or(0.0, |v| v.y))
+            })
+            .collect();
+        h.sort_by(f32::total_cmp);
+        let median = h[h.len() / 2] / leg_length;
+        println!("{file} {clip}: contacts' median {median:.4} legs");
+        assert!(median.abs() < 0.01, "{file} {clip}: {median}");
+    });
+}

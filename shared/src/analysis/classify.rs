@@ -4,7 +4,7 @@
 //! nearly still), or something else, with the reason.
 
 use super::{
-    cycle, footbase,
+    cycle, floor, footbase,
     keytimes::{self, KeyTimeError},
     sampling::Samples,
     stance, surge, AnalysisOptions, ClipAnalysis, ClipKind, LegCycle,
@@ -43,7 +43,7 @@ pub fn analyse_samples(
     samples: &Samples,
     options: &AnalysisOptions,
 ) -> ClipAnalysis {
-    let first = analyse_once(clip, rig, samples, options);
+    let first = on_own_floor(clip, rig, samples, options);
     if first.kind != ClipKind::Cycle {
         return first;
     }
@@ -86,6 +86,48 @@ pub fn analyse_samples(
     }
     out.surge = offset;
     out
+}
+
+/// A clip's floor within this (× leg length) of the rig's is the rig's:
+/// re-reading the markers is for a clip that stands clearly elsewhere
+/// (the Fox's Run, 0.048 under); a few millimetres move the key times of
+/// a foot that only just clears the floor (the Fox's Walk, 0.004 under,
+/// lost its hind right foot's lift) for nothing the surge does not
+/// already carry.
+const SAME_FLOOR: f32 = 0.01;
+
+/// [`analyse_once`] on the markers read from the clip's own floor
+/// ([`floor`]): measured on a first pass, the markers lowered by it and
+/// analysed again (key times look at heights over the floor).
+fn on_own_floor(
+    clip: &Clip,
+    rig: &Rig,
+    samples: &Samples,
+    options: &AnalysisOptions,
+) -> ClipAnalysis {
+    let first = analyse_once(clip, rig, samples, options);
+    let Some(h) = floor::clip_floor(first.kind, &first.curves, &first.legs) else {
+        return first;
+    };
+    if h.abs() <= SAME_FLOOR * samples.leg_length {
+        return first;
+    }
+    let mut shifted = samples.clone();
+    for c in &mut shifted.legs {
+        for p in c.heel.iter_mut().chain(&mut c.toe) {
+            p.y -= h;
+        }
+    }
+    let again = analyse_once(clip, rig, &shifted, options);
+    // A clip that is no longer a cycle or grounded pose from its own floor
+    // (its feet only just touched) keeps the rig's.
+    if again.kind != first.kind {
+        return first;
+    }
+    ClipAnalysis {
+        floor_m: h,
+        ..again
+    }
 }
 
 /// The per-leg steps in SPEC order and the decision, on the markers as
@@ -155,6 +197,7 @@ fn analyse_once(
         legs: Vec::new(),
         curves,
         surge: Vec::new(),
+        floor_m: 0.0,
     };
     let other = |mut out: ClipAnalysis, reason: String| {
         out.kind = ClipKind::Other;

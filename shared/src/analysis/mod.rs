@@ -14,6 +14,7 @@
 
 mod classify;
 pub mod cycle;
+pub mod floor;
 pub mod footbase;
 pub mod keytimes;
 pub mod plot;
@@ -146,6 +147,11 @@ pub struct ClipAnalysis {
     /// when the clip needs none. The solver adds it to the pose's root.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub surge: Vec<Vec3>,
+    /// The clip's own floor over the rig's ground height, metres: where
+    /// its planted feet stand ([`floor`]). The markers above are read
+    /// from it, and the solver lowers the pose's root by it.
+    #[serde(default)]
+    pub floor_m: f32,
 }
 
 impl ClipAnalysis {

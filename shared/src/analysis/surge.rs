@@ -190,12 +190,19 @@ fn smoothstep(a: f32, b: f32, x: f32) -> f32 {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     /// A leg whose stance is at `stance` of `n` samples, with these key
-    /// times (relative to stance).
-    fn times(n: usize, stance: usize, lift: f32, liftoff: f32, strike: f32, land: f32) -> LegCycle {
+    /// times (relative to stance). (Also the `floor` tests' leg.)
+    pub(crate) fn times(
+        n: usize,
+        stance: usize,
+        lift: f32,
+        liftoff: f32,
+        strike: f32,
+        land: f32,
+    ) -> LegCycle {
         LegCycle {
             stance_time: stance as f32 / n as f32,
             lift_time: lift,

@@ -36,7 +36,9 @@ const MIN_WEIGHT: f32 = 1e-4;
 /// normalised time `phase` (each at its own offset; backwards copies
 /// mirrored), the grounded pose at `idle_time` seconds. With `surge`,
 /// the root joints carry the cycles' blended body surge
-/// ([`crate::analysis::surge`]); without, the clips are as authored.
+/// ([`crate::analysis::surge`]) and are lowered by the clips' blended
+/// floors ([`crate::analysis::floor`]); without, the clips are as
+/// authored.
 pub fn blend(
     loco: &Locomotion,
     weights: &[f32],
@@ -57,6 +59,10 @@ pub fn blend(
             continue;
         }
         let clip = &loco.model.clips[m.clip];
+        if surge {
+            // Each clip's own floor onto the rig's ground.
+            offset.y -= played.floor_m * w;
+        }
         let t = if m.kind == ClipKind::Cycle {
             let u = cyclic(phase + m.phase_offset);
             if surge {
