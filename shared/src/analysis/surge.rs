@@ -59,9 +59,8 @@ pub fn surge(curves: &[LegCurves], legs: &[LegCycle], ground: Vec3, smooth: usiz
         return Vec::new();
     }
     let ground = flat(ground);
-    // Along the ground and up, each weighted sum of the feet's asks.
-    let mut along = (vec![Vec3::ZERO; n], vec![0.0f32; n]);
-    let mut up = (vec![Vec3::ZERO; n], vec![0.0f32; n]);
+    let mut sum = vec![Vec3::ZERO; n];
+    let mut weight = vec![0.0f32; n];
     let mut need = Vec::with_capacity(n);
     for (c, k) in curves.iter().zip(legs) {
         if c.base.len() != n || c.heel.len() != n || c.toe.len() != n {
@@ -92,33 +91,29 @@ pub fn surge(curves: &[LegCurves], legs: &[LegCycle], ground: Vec3, smooth: usiz
         for j in first..=last {
             let t = j as f32 / n as f32;
             let w = smoothstep(0.0, ramp_in, t - start) * smoothstep(0.0, ramp_out, end - t);
-            let r = anchor + ground * j as f32 - flat(c.base[at(j)]);
+            // Up: the foot's lower end (the one standing, or touching
+            // down or rolling off) onto the floor.
+            let (heel, toe) = (c.heel[at(j)], c.toe[at(j)]);
+            let r = (anchor + ground * j as f32 - flat(c.base[at(j)])).with_y(-heel.y.min(toe.y));
             need.push((at(j), w, r));
             mean += r * w;
             total += w;
-            // Up: the foot's lower end (the one standing, or touching
-            // down or rolling off) onto the floor. Its height does matter,
-            // so it is not centred.
-            let (heel, toe) = (c.heel[at(j)], c.toe[at(j)]);
-            up.0[at(j)] -= Vec3::Y * heel.y.min(toe.y) * w;
-            up.1[at(j)] += w;
         }
         if total <= 0.0 {
             continue;
         }
         // Only the foot's drift within its contact matters, not where it
-        // is: centre its asks on zero.
-        let mean = mean / total;
+        // is: centre its horizontal asks on zero. (Its height does
+        // matter: the floor is where the foot must stand.)
+        let mean = (mean / total).with_y(0.0);
         for &(i, w, r) in &need {
-            along.0[i] += (r - mean) * w;
-            along.1[i] += w;
+            sum[i] += (r - mean) * w;
+            weight[i] += w;
         }
     }
-    let Some(along) = bridged(&along.0, &along.1) else {
+    let Some(mut out) = bridged(&sum, &weight) else {
         return Vec::new();
     };
-    let up = bridged(&up.0, &up.1).unwrap_or_else(|| vec![Vec3::ZERO; n]);
-    let mut out: Vec<Vec3> = along.iter().zip(&up).map(|(a, u)| *a + *u).collect();
     // Smoothed over the key spacing (a triangular filter, cyclic), then
     // centred horizontally so the body's mean position over the ground is
     // the clip's.
