@@ -365,3 +365,37 @@ fn each_clip_is_read_from_its_own_floor() {
         assert!(median.abs() < 0.01, "{file} {clip}: {median}");
     });
 }
+
+#[test]
+fn a_paw_dragged_forward_along_the_floor_has_begun_to_lift() {
+    // The Fox's Walk drags each front paw forward along its floor before
+    // it rises: by the height-based lift (0.167 of the cycle after
+    // stance) the left paw's base was 0.148 leg lengths ahead of where
+    // moving with the ground would have put it, and the solver, holding
+    // it planted that long, stretched the leg back to its footprint and
+    // lowered the hips for it. The lift is now where the base's motion
+    // leaves the ground's: at the lifts, the four bases (as the surge
+    // carries them) are 0.049, -0.026, -0.005 and -0.017 leg lengths off
+    // it.
+    each_cycle(|file, clip, _, leg_length, a| {
+        if (file, clip) != ("Fox.glb", "Walk") {
+            return;
+        }
+        let n = a.samples;
+        let g = -a.cycle_direction * a.cycle_distance_m / n as f32;
+        for (i, (l, c)) in a.legs.iter().zip(&a.curves).enumerate() {
+            let st = (l.stance_time * n as f32).round() as usize % n;
+            let j = (l.lift_time * n as f32).round() as usize;
+            let ahead = (c.base[(st + j) % n] - c.base[st] - g * j as f32).dot(a.cycle_direction)
+                / leg_length;
+            println!(
+                "{file} {clip} leg {i}: lift {:.3}, base {ahead:.4} legs ahead",
+                l.lift_time
+            );
+            assert!(
+                ahead.abs() < 0.07,
+                "{file} {clip} leg {i}: {ahead} legs ahead at lift"
+            );
+        }
+    });
+}

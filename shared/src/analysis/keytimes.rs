@@ -319,7 +319,12 @@ pub fn key_times(
     let (c1, c2) = (c1 as f32, c2 as f32);
     let min = |v: &[f32]| v.iter().copied().fold(f32::MAX, f32::min);
     let max = |v: &[f32]| v.iter().copied().fold(0.0, f32::max);
-    let lift = to_f(min(&fwd));
+    // A foot that has stopped moving with the ground has begun to leave
+    // it, whatever its height: the Fox's Walk drags each front paw
+    // forward along the floor, 0.15 leg lengths ahead of the ground's
+    // motion, for a tenth of a cycle before it rises. (Lift is never
+    // after liftoff, which the linear motion already bounds.)
+    let lift = to_f(min(&fwd).min(c1));
     let liftoff = to_f(max(&fwd).min(c1)).max(lift);
     // Backwards offsets: the larger reaches earlier in the cycle.
     let strike = 1.0 - to_f(max(&back).min(c2));
@@ -397,6 +402,34 @@ mod tests {
         assert!((k.strike - 140.0 / 200.0).abs() <= 1.0 / 200.0, "{k:?}");
         assert!(k.lift <= k.liftoff && k.liftoff <= k.strike && k.strike <= k.land);
         assert!(k.postlift >= k.lift + 0.2 - 1e-6 || k.postlift == k.land);
+    }
+
+    #[test]
+    fn a_foot_dragged_forward_before_it_rises_has_begun_to_lift() {
+        // As `corners_of_a_swing_are_lift_and_strike`, but the foot stops
+        // moving back with the ground at sample 60 and slides forward
+        // flat on the floor until it rises at 80 (the Fox's Walk drags
+        // its front paws so). Its lift is where its motion left the
+        // ground's, 40 samples after stance, not where it rose (60).
+        let n = 200;
+        let h = swing(n, 80, 160);
+        let base: Vec<Vec3> = (0..n)
+            .map(|i| {
+                let z = if i <= 60 {
+                    -(i as f32)
+                } else if i <= 80 {
+                    -60.0 + (i - 60) as f32
+                } else if i < 160 {
+                    -40.0 + 80.0 * (i - 80) as f32 / 80.0
+                } else {
+                    40.0 - (i as f32 - 160.0)
+                };
+                Vec3::new(0.0, 0.0, z)
+            })
+            .collect();
+        let k = key_times(&h, &h, &base, 20, &scales(0.1), &AnalysisOptions::default()).unwrap();
+        assert!(k.lift < 45.0 / 200.0 && k.lift > 38.0 / 200.0, "{k:?}");
+        assert!(k.lift <= k.liftoff && k.liftoff <= k.strike && k.strike <= k.land);
     }
 
     #[test]
