@@ -3,12 +3,11 @@
 //!
 //! The cells in `NOT_YET` do not meet every bar yet; the closing note of
 //! issue 4 gives their figures and why. In short: the Fox's fidelity on
-//! flat ground is held back by its clips (its four paws slide back at
-//! speeds that differ by up to ±20 % even after the body's surge, and its
-//! Walk curls its front paws' toes under its floor early in the swing, so
-//! planting and clearing them takes IK: in the swing, a nearly straight
-//! foreleg bends at the elbow by tens of degrees to lift a paw by a few
-//! hundredths of a leg), and RobotExpressive's foot is 0.81 leg lengths
+//! flat ground (1.01° against the 1° bar) is held back by its clips (its
+//! four paws slide back at speeds that differ by up to ±20 % even after
+//! the body's surge, its Walk curls its front paws' toes under its floor
+//! early in the swing, and the hips it lowers for a paw rolling off come
+//! back up through the next swing), and RobotExpressive's foot is 0.81 leg lengths
 //! long: going up treads 0.35 leg lengths deep it can rest flat only on
 //! its toe end, the heel over the tread below (float). As in `eval.rs`,
 //! the list can only shrink:
