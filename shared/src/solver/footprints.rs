@@ -221,10 +221,7 @@ pub(super) fn footprints(
         // its hip and the body dropped half a leg).
         let came_down = !jumped
             && view.phase == LegPhase::Flight
-            && matches!(
-                leg_phase(view, ch.released[l], t, &b),
-                LegPhase::Landing | LegPhase::Planted
-            );
+            && matches!(phase, LegPhase::Landing | LegPhase::Planted);
         if b.cycling && (crossed(b.strike) || came_down) && !view.parked {
             view.footprint = view.next;
         }
