@@ -1,16 +1,13 @@
 //! `footfall eval`'s bars on the real models in ../shared/data (Fox and
 //! RobotExpressive), with their legs detected as a user's would be.
 //!
-//! The cells in `NOT_YET` do not meet every bar yet; the closing note of
-//! issue 4 gives their figures and why. In short: the Fox's fidelity on
-//! flat ground (1.01° against the 1° bar) is held back by its clips (its
-//! four paws slide back at speeds that differ by up to ±20 % even after
-//! the body's surge, its Walk curls its front paws' toes under its floor
-//! early in the swing, and the hips it lowers for a paw rolling off come
-//! back up through the next swing), and RobotExpressive's foot is 0.81 leg lengths
-//! long: going up treads 0.35 leg lengths deep it can rest flat only on
-//! its toe end, the heel over the tread below (float). As in `eval.rs`,
-//! the list can only shrink:
+//! The cells in `OUT_OF_REACH` cannot meet every bar: the scenario is
+//! physically out of reach for the model, and a test here shows why with
+//! numbers (RobotExpressive's foot is 0.81 leg lengths long: going up
+//! treads 0.35 leg lengths deep it can rest flat only on its toe end, the
+//! heel over the tread below, which the float measures:
+//! `robot_expressives_foot_is_too_long_to_stand_flat_on_the_stairs`). As
+//! in `eval.rs`, the list can only shrink:
 //! `real_models_meet_the_bars_where_they_can` fails once a listed cell
 //! passes.
 
@@ -27,10 +24,7 @@ use std::sync::Arc;
 
 const MODELS: [&str; 2] = ["Fox.glb", "RobotExpressive.glb"];
 
-const NOT_YET: &[(&str, &str)] = &[
-    ("Fox.glb", "flat_native"),
-    ("RobotExpressive.glb", "stairs_up"),
-];
+const OUT_OF_REACH: &[(&str, &str)] = &[("RobotExpressive.glb", "stairs_up")];
 
 fn setup(file: &str) -> Locomotion {
     let bytes = common::read_data(file);
@@ -52,7 +46,7 @@ fn real_models_meet_the_bars_where_they_can() {
         for s in ScenarioName::ALL {
             let m = evaluate(&loco, s, Mode::Solver, &mut || 0.0).unwrap();
             assert!(m.ticks > 200 && m.planted_phases > 4, "{file} {s}: {m:?}");
-            let listed = NOT_YET.contains(&(file, s.as_str()));
+            let listed = OUT_OF_REACH.contains(&(file, s.as_str()));
             match (meets(&m), listed) {
                 (false, false) => failures.push(format!("{file} {s}: {m:?}")),
                 (true, true) => not_yet_met.push(format!("{file} {s}")),
@@ -72,7 +66,7 @@ fn real_models_meet_the_bars_where_they_can() {
     assert!(failures.is_empty(), "{}", failures.join("\n"));
     assert!(
         not_yet_met.is_empty(),
-        "these meet the bars now, take them off NOT_YET: {}",
+        "these meet the bars now, take them off OUT_OF_REACH: {}",
         not_yet_met.join(", ")
     );
 }
@@ -116,6 +110,19 @@ fn off_the_clip_deg(ch: &footfall::solver::Character, j: u16) -> f64 {
         .rotation
         .angle_between(ch.animated().locals()[j].rotation)
         .to_degrees() as f64
+}
+
+/// How straight the clip holds `leg` this tick: its hip → chain tip
+/// distance over the chain's length (1 straight).
+fn animated_extension(ch: &footfall::solver::Character, leg: &footfall::Leg) -> f32 {
+    let ms = ch.animated_space();
+    let p = |j: u16| ms.get(j as usize).transform_point3(glam::Vec3::ZERO);
+    let full: f32 = leg
+        .chain
+        .windows(2)
+        .map(|w| p(w[0]).distance(p(w[1])))
+        .sum();
+    p(leg.chain[0]).distance(p(leg.chain[leg.chain.len() - 1])) / full
 }
 
 /// Leg `leg`'s heel and toe tip in the pose `ms` (character space).
@@ -506,11 +513,12 @@ fn a_swing_the_clip_holds_nearly_straight_keeps_the_clips_knee() {
     // the clip does; a swing the clip holds straighter than the tuck keeps
     // the clip's extension. Over the 63 ticks of the second half of a
     // flight with the animated leg past 0.994 of its length, the knee's
-    // RMS departure from the clip went from 10.0° to 5.9° (what is left:
+    // RMS departure from the clip went from 10.0° to 5.9° (what was left:
     // the two-bone solve's own reserve, 0.999 of the length, and the hips
     // lowered for the other leg). Since the body's surge stands each foot
     // on its own floor (the body lowered 0.017 leg while the left foot
-    // stands), 7.7°, and 10.9° with the tuck as it was.
+    // stands), 7.7°, and 10.9° with the tuck as it was; with the reserve
+    // no longer asked of a leg the clip holds straighter, 7.3°.
     use footfall::solver::LegPhase;
     let loco = setup("RobotExpressive.glb");
     let (mut knee_sq, mut n) = (0.0f64, 0usize);
@@ -519,15 +527,7 @@ fn a_swing_the_clip_holds_nearly_straight_keeps_the_clips_knee() {
             if ch.legs[i].phase != LegPhase::Flight || ch.legs[i].progress < 0.5 {
                 continue;
             }
-            let ms = ch.animated_space();
-            let p = |j: u16| ms.get(j as usize).transform_point3(glam::Vec3::ZERO);
-            let full: f32 = leg
-                .chain
-                .windows(2)
-                .map(|w| p(w[0]).distance(p(w[1])))
-                .sum();
-            let reach = p(leg.chain[0]).distance(p(leg.chain[leg.chain.len() - 1]));
-            if reach < 0.994 * full {
+            if animated_extension(ch, leg) < 0.994 {
                 continue;
             }
             knee_sq += off_the_clip_deg(ch, leg.chain[1]).powi(2);
@@ -741,4 +741,122 @@ fn every_real_swing_leaves_its_footprint_and_lands_where_it_was_heading() {
             assert!(takeoffs > 10 && landings > 10, "{file} {scenario}");
         }
     }
+}
+
+#[test]
+fn a_leg_the_clip_holds_straight_is_neither_bent_nor_lowered_for() {
+    // The Fox's Walk swings its front legs at 0.9999 of their length, and
+    // RobotExpressive's Walking reaches its swinging leg out as straight.
+    // Held to 0.999 (the reserve that keeps a solved knee off straight),
+    // each such leg pulled the hips down a little through its swing, and
+    // near straight the knee bends fast for little length: over the
+    // ticks with an animated leg past 0.999, its knee was 6.70° (Fox) and
+    // 7.69° (RobotExpressive) RMS off the clip; the hips were lowered more
+    // than a thousandth of a leg on 134 of the Fox's 674 ticks and 271 of
+    // RobotExpressive's 692. A leg may now reach as far as it is
+    // animated: 5.43° and 7.08°; 53 and 167 ticks.
+    for (file, knee_bound, lowered_bound) in
+        [("Fox.glb", 6.0, 80), ("RobotExpressive.glb", 7.4, 210)]
+    {
+        let loco = setup(file);
+        let (mut knee_sq, mut n) = (0.0f64, 0usize);
+        let (mut lowered, mut ticks) = (0usize, 0usize);
+        drive(&loco, ScenarioName::FlatNative, |ch, _| {
+            ticks += 1;
+            if ch.hip_lowering() > 1e-3 * loco.leg_length {
+                lowered += 1;
+            }
+            for leg in &loco.rig.legs {
+                if animated_extension(ch, leg) >= 0.999 {
+                    knee_sq += off_the_clip_deg(ch, leg.chain[1]).powi(2);
+                    n += 1;
+                }
+            }
+        });
+        assert!(n > 50, "{file}: only {n} ticks with a straight leg");
+        let knee = (knee_sq / n as f64).sqrt();
+        assert!(
+            knee < knee_bound,
+            "{file}: knee RMS {knee:.2} deg over {n} leg-ticks"
+        );
+        assert!(
+            lowered < lowered_bound,
+            "{file}: hips lowered on {lowered} of {ticks} ticks"
+        );
+    }
+}
+
+#[test]
+fn robot_expressives_foot_is_too_long_to_stand_flat_on_the_stairs() {
+    // Why RobotExpressive's stairs_up is in OUT_OF_REACH. The treads are
+    // 0.35 leg lengths deep and rise 0.2 (the scenario's stairs, like a
+    // human's); its foot is 0.81 leg lengths long, 2.3 treads. Flat on a
+    // tread with its toe short of the next riser, the heel hangs two
+    // rises (0.4 leg) over the tread below, and the foot base (between
+    // heel and toe, the measure of float) with it. Only a foot pitched
+    // some 30° toe-up along the nosings would have its base on a
+    // surface, and the clip plants it flat. Every other bar is met there.
+    use footfall::{
+        eval::{build, Scale},
+        solver::LegPhase,
+        terrain::Ray,
+    };
+    let loco = setup("RobotExpressive.glb");
+    let l = loco.leg_length;
+    let (rise, tread) = (0.2 * l, 0.35 * l);
+    for leg in &loco.rig.legs {
+        assert!(
+            leg.foot_length > 2.0 * tread,
+            "foot {:.2} leg lengths",
+            leg.foot_length / l
+        );
+    }
+    let m = evaluate(&loco, ScenarioName::StairsUp, Mode::Solver, &mut || 0.0).unwrap();
+    let v = m.violations(&Bars::default());
+    assert!(
+        v.len() == 1 && v[0].starts_with("float"),
+        "only the float is over its bar: {v:?}"
+    );
+    let runs = build(ScenarioName::StairsUp, &Scale::of(&loco).unwrap()).unwrap();
+    assert_eq!(runs.len(), 1);
+    let ground = runs[0].ground.as_ref();
+    let above = |p: glam::Vec3| {
+        ground
+            .raycast(&Ray::new(
+                p + glam::Vec3::Y * 2.0 * l,
+                -glam::Vec3::Y,
+                4.0 * l,
+            ))
+            .map(|hit| p.y - hit.point.y)
+            .unwrap()
+    };
+    let (mut overhangs, mut planted) = (0usize, 0usize);
+    drive(&loco, ScenarioName::StairsUp, |ch, _| {
+        for (i, leg) in loco.rig.legs.iter().enumerate() {
+            if ch.legs[i].phase != LegPhase::Planted {
+                continue;
+            }
+            planted += 1;
+            let [heel, toe] =
+                foot_ends(&ch.model_space, leg).map(|p| ch.root_position + ch.root_orientation * p);
+            let (heel_up, toe_up) = (above(heel), above(toe));
+            if heel_up < 0.5 * rise {
+                continue;
+            }
+            // A heel hanging over a lower tread: the foot stands on its
+            // toe end, flat, as far over the tread below as whole rises.
+            overhangs += 1;
+            let pitch = ((toe - heel).y / toe.distance(heel)).asin().to_degrees();
+            let rises = heel_up / rise;
+            assert!(
+                toe_up.abs() < 0.002 * l && pitch.abs() < 3.0 && (rises - rises.round()).abs() < 0.15,
+                "leg {i}: toe {:.4} leg over its tread, pitch {pitch:.1}°, heel {rises:.2} rises up",
+                toe_up / l
+            );
+        }
+    });
+    assert!(
+        overhangs >= 10 && overhangs * 10 > planted,
+        "{overhangs} of {planted} planted leg-ticks overhang"
+    );
 }

@@ -37,7 +37,11 @@ pub struct TwoBoneSolution {
 }
 
 /// Fraction of the full length kept in reserve so the knee never locks
-/// straight (a straight knee has no defined bend direction).
+/// straight (a straight knee has no defined bend direction). A leg the
+/// clip holds straighter than that may reach as far as it is animated:
+/// near straight a knee's angle changes fast with the leg's length, and
+/// bending a leg the animator straightened to 0.9999 back to 0.999 bends
+/// its knee 4° off the clip's for nothing.
 const MAX_EXTENSION: f32 = 0.999;
 
 /// Below this angle between hip→knee and hip→ankle (radians, 2°) the
@@ -108,7 +112,7 @@ pub fn solve_two_bone_sided(
         return identity;
     }
     let min_reach = (l1 - l2).abs() * 1.001 + 1e-6;
-    let max_reach = (l1 + l2) * MAX_EXTENSION;
+    let max_reach = ((l1 + l2) * MAX_EXTENSION).max((c - a).length());
     let wanted = (target - a).length();
     let d = wanted.clamp(min_reach, max_reach);
     let clamped = (d - wanted).abs() > 1e-6;
@@ -355,6 +359,41 @@ mod tests {
             "{}",
             r.ankle
         );
+    }
+
+    #[test]
+    fn a_leg_the_clip_holds_straighter_than_the_reserve_may_reach_as_far() {
+        // Knee bent 1° forwards: the ankle at 0.99996 of the leg's length,
+        // past the 0.999 kept in reserve.
+        let (l1, half) = (0.45f32, 0.5f32.to_radians());
+        let l = TwoBone {
+            hip: Vec3::new(0.0, 1.0, 0.0),
+            knee: Vec3::new(0.0, 1.0 - l1 * half.cos(), l1 * half.sin()),
+            ankle: Vec3::new(0.0, 1.0 - 2.0 * l1 * half.cos(), 0.0),
+        };
+        let pole = l.knee + Vec3::Z;
+        let animated = (l.ankle - l.hip).length();
+        assert!(animated > 0.9999 * 2.0 * l1);
+        // Its own ankle: reached as animated, the knee left as it is.
+        let s = solve_two_bone(&l, l.ankle, pole);
+        assert!(!s.clamped);
+        assert!(s.hip.angle_between(Quat::IDENTITY) < 1e-3, "{:?}", s.hip);
+        assert!(s.knee.angle_between(Quat::IDENTITY) < 1e-3, "{:?}", s.knee);
+        // Farther out: no straighter than the clip holds it, and no less.
+        let far = l.hip + (l.ankle - l.hip) * 1.01 + Vec3::new(0.0, 0.0, 0.02);
+        let s = solve_two_bone(&l, far, pole);
+        assert!(s.clamped);
+        let r = apply(&l, &s);
+        let reach = (r.ankle - r.hip).length();
+        assert!((reach - animated).abs() < 1e-5, "{reach} vs {animated}");
+        assert!((r.ankle - r.hip).normalize().dot((far - l.hip).normalize()) > 0.9999);
+        // A bent leg keeps its reserve.
+        let bent = leg();
+        let s = solve_two_bone(&bent, bent.hip + Vec3::new(0.0, -2.0, 0.0), Vec3::Z);
+        let r = apply(&bent, &s);
+        let full = (bent.knee - bent.hip).length() + (bent.ankle - bent.knee).length();
+        let reach = (r.ankle - r.hip).length();
+        assert!((reach - 0.999 * full).abs() < 1e-5, "{reach} vs {full}");
     }
 
     #[test]

@@ -149,11 +149,10 @@ pub(super) fn solve_leg(
     // between two footprints leaves the leg's reach (a tight turn, a long
     // step), the swing tucks in towards the hip instead of reaching for
     // it. A swing the clip itself holds straighter than that keeps the
-    // clip's extension (up to the two-bone solve's reserve): near
-    // straight a knee's angle changes fast with the leg's length, and
-    // tucked to 0.994 of its length, RobotExpressive's Walking swing,
-    // reaching forward at 0.998 and more, had its knee bent up to 12°
-    // more than the clip's.
+    // clip's extension, to straight: near straight a knee's angle changes
+    // fast with the leg's length, and tucked to 0.994 of its length,
+    // RobotExpressive's Walking swing, reaching forward at 0.998 and
+    // more, had its knee bent up to 12° more than the clip's.
     let (tip_target, target) = if view.phase == LegPhase::Flight {
         let hip = ch.chain_pos[0];
         let full: f32 = ch.chain_pos[..m]
@@ -161,7 +160,7 @@ pub(super) fn solve_leg(
             .map(|w| w[0].distance(w[1]))
             .sum();
         let animated = ch.chain_pos[m - 1].distance(hip);
-        let reach = (full * MAX_EXTENSION * 0.995).max(animated.min(full * MAX_EXTENSION));
+        let reach = (full * MAX_EXTENSION * 0.995).max(animated.min(full));
         let tucked = hip + (tip_target - hip).clamp_length_max(reach);
         (tucked, target + (tucked - tip_target))
     } else {

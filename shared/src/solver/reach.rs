@@ -19,7 +19,8 @@ use glam::{Affine3A, Quat, Vec3};
 pub(super) const GUARD_MAX: f32 = 0.1;
 /// Time constant (s) with which lowered hips come back up.
 const LOWERING_RELAX: f32 = 0.15;
-/// A leg may not straighten beyond this fraction of its length.
+/// A leg may not straighten beyond this fraction of its length, unless
+/// the clip holds it straighter (see `lower_hips`).
 pub(super) const MAX_EXTENSION: f32 = 0.999;
 
 /// Step 6: every leg's ankle goal (`Character::ankle_goal`), and the body
@@ -86,10 +87,20 @@ pub(super) fn lower_hips(
         } else {
             goal
         };
+        // A leg reaches as far as the clip stretches it: the reserve that
+        // keeps a solved knee off straight is not asked of a leg the
+        // animator holds straighter (the Fox's Walk swings its front legs
+        // at 0.9999 of their length; held to 0.999, the body was lowered
+        // for them through every early swing, and a knee that near
+        // straight bends 4° for that tenth of a percent).
+        let animated_tip = ms
+            .get(leg.chain[leg.chain.len() - 1] as usize)
+            .transform_point3(Vec3::ZERO)
+            .distance(ms.get(leg.hip as usize).transform_point3(Vec3::ZERO));
         reach[0] = Reach {
             hip,
             target: tip_goal,
-            length: length * MAX_EXTENSION,
+            length: (length * MAX_EXTENSION).max(animated_tip),
         };
         // Any leg that cannot reach pulls the body down (SPEC 4.5).
         let cap = loco.params.max_ik_adjustment;

@@ -202,6 +202,12 @@ impl Character {
         &self.animated
     }
 
+    /// How far (along -up, metres) this tick lowered the hips so every
+    /// leg reaches its target (SPEC 4.5): zero when all reach as animated.
+    pub fn hip_lowering(&self) -> f32 {
+        self.lowering
+    }
+
     /// Leg `leg`'s heel → toe vector at stance, blended over this tick's
     /// cycles (character space): what the foot base (SPEC 2.6) is measured
     /// with. Zero for a leg index out of range.
