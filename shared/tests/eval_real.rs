@@ -860,3 +860,48 @@ fn robot_expressives_foot_is_too_long_to_stand_flat_on_the_stairs() {
         "{overhangs} of {planted} planted leg-ticks overhang"
     );
 }
+
+#[test]
+fn a_leg_swung_a_hair_past_straight_is_bent_on_the_clips_side() {
+    // The Fox's Walk swings its front legs forward 1-2° past straight
+    // (the elbow the other way to the stance's). Solved a hair shorter,
+    // the elbow went through straight to the pole's side: of the
+    // leg-ticks with a leg held past 0.999 of its length, the knee bent
+    // to the clip's side on 45 of the Fox's 121 and 51 of
+    // RobotExpressive's 78. A knee past straight is now followed however
+    // little it is (while the fold stays within the margin): 112 and 72.
+    for file in MODELS {
+        let loco = setup(file);
+        let (mut same, mut n) = (0usize, 0usize);
+        drive(&loco, ScenarioName::FlatNative, |ch, _| {
+            for leg in &loco.rig.legs {
+                if animated_extension(ch, leg) < 0.999 {
+                    continue;
+                }
+                let off = |ms: &footfall::ModelSpace| {
+                    let p = |j: u16| ms.get(j as usize).transform_point3(glam::Vec3::ZERO);
+                    let (h, k, a) = (
+                        p(leg.chain[0]),
+                        p(leg.chain[1]),
+                        p(leg.chain[leg.chain.len() - 1]),
+                    );
+                    let line = (a - h).normalize();
+                    (k - h) - line * (k - h).dot(line)
+                };
+                let (raw, solved) = (off(ch.animated_space()), off(&ch.model_space));
+                if raw.length() < 1e-4 * loco.leg_length {
+                    continue;
+                }
+                n += 1;
+                if raw.dot(solved) > 0.0 {
+                    same += 1;
+                }
+            }
+        });
+        assert!(n > 50, "{file}: only {n} leg-ticks past 0.999");
+        assert!(
+            same * 100 >= 85 * n,
+            "{file}: the knee on the clip's side on {same} of {n} leg-ticks"
+        );
+    }
+}

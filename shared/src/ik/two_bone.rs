@@ -161,18 +161,19 @@ pub fn solve_two_bone_sided(
         (l1 + d - l2) * (l1 + d + l2) / (2.0 * l1 * d),
     );
 
-    // The side: towards where the clip bends the knee (backwards only
-    // when clearly so: within STRAIGHT of straight the plane is noise),
-    // by at most `max_move` of knee travel. Turning the plane half way
+    // The side: towards where the clip bends the knee, however little
+    // (a leg the clip holds a degree past straight and the solve bends a
+    // little more goes on bending that way, not through straight to the
+    // pole's side: the Fox's Walk swings its front legs 1-2° past
+    // straight), by at most `max_move` of knee travel. Turning the plane half way
     // round the hip → ankle line carries the solved knee π·r, r its
     // distance from that line.
     let hip_anim = ab.angle_between(ac);
-    let wanted_side =
-        if backwards && anim.length() >= full && hip_want <= hip_anim + FOLD_BACK_MARGIN {
-            1.0
-        } else {
-            0.0
-        };
+    let wanted_side = if backwards && hip_want <= hip_anim + FOLD_BACK_MARGIN {
+        1.0
+    } else {
+        0.0
+    };
     let sweep = std::f32::consts::PI * l1 * hip_want.sin();
     let step = if sweep <= max_move {
         1.0
@@ -486,6 +487,35 @@ mod tests {
     }
 
     #[test]
+    fn a_knee_a_hair_past_straight_is_followed_while_it_folds_a_little() {
+        // Bent 1.3° backwards, the ankle as animated: the clip's pose,
+        // not swung through straight to the pole's side (2.6° off).
+        let l = hyper_extended();
+        let hair = TwoBone {
+            knee: Vec3::new(0.0, l.knee.y, -0.005),
+            ..l
+        };
+        let pole = hair.knee + Vec3::Z;
+        let mut side = KneeSide::default();
+        let s = solve_two_bone_sided(&hair, hair.ankle, pole, &mut side, f32::INFINITY);
+        assert_eq!(side.back, 1.0);
+        assert!(s.hip.angle_between(Quat::IDENTITY) < 1e-3, "{:?}", s.hip);
+        assert!(s.knee.angle_between(Quat::IDENTITY) < 1e-3, "{:?}", s.knee);
+        // A little nearer (the hip folds 3.3° further): bent on backwards.
+        let target = hair.ankle + Vec3::new(0.0, 0.002, 0.0);
+        let r = apply(
+            &hair,
+            &solve_two_bone_sided(&hair, target, pole, &mut side, f32::INFINITY),
+        );
+        assert!((r.ankle - target).length() < 1e-4);
+        assert!(
+            r.knee.z < hair.knee.z && r.knee.x.abs() < 1e-5,
+            "{}",
+            r.knee
+        );
+    }
+
+    #[test]
     fn a_knee_folding_well_past_the_clips_bends_towards_the_pole() {
         let l = hyper_extended();
         let pole = l.knee + Vec3::Z;
@@ -499,13 +529,13 @@ mod tests {
         assert_eq!(side.back, 0.0);
         assert!((r.ankle - target).length() < 1e-4);
         assert!(r.knee.z > 0.1, "bent forwards: {}", r.knee);
-        // Nor does a knee only a hair past straight (within STRAIGHT).
+        // Nor does a knee only a hair past straight, folded as far.
         let hair = TwoBone {
             knee: Vec3::new(0.0, l.knee.y, -0.005),
             ..l
         };
-        let mut side = KneeSide::default();
-        solve_two_bone_sided(&hair, hair.ankle, pole, &mut side, f32::INFINITY);
+        let mut side = KneeSide { back: 1.0 };
+        solve_two_bone_sided(&hair, target, pole, &mut side, f32::INFINITY);
         assert_eq!(side.back, 0.0);
         // A state that is not a number is read as the pole's side.
         let mut side = KneeSide { back: f32::NAN };
