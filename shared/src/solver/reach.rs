@@ -52,7 +52,12 @@ pub(super) fn lower_hips(
         let ms = &ch.animated_space;
         let foot = ch.foot_ends[l];
         let ankle = foot.ankle;
-        let hip = root.transform_point3(ms.get(leg.hip as usize).transform_point3(Vec3::ZERO));
+        // The hip and the chain's tip as animated (character space).
+        let hip_ms = ms.get(leg.hip as usize).transform_point3(Vec3::ZERO);
+        let tip_ms = ms
+            .get(leg.chain[leg.chain.len() - 1] as usize)
+            .transform_point3(Vec3::ZERO);
+        let hip = root.transform_point3(hip_ms);
         // Where the ankle must go (world): the foot base on its target,
         // the foot turned to the ground about it.
         let turn = ch.foot_turn[l];
@@ -80,10 +85,7 @@ pub(super) fn lower_hips(
         // A separate foot effector rides at its animated offset from the
         // chain's tip (see `solve_leg`): the chain must reach the tip.
         let tip_goal = if leg.separate_foot() {
-            let tip = ms
-                .get(leg.chain[leg.chain.len() - 1] as usize)
-                .transform_point3(Vec3::ZERO);
-            goal + root.transform_vector3(tip - ankle)
+            goal + root.transform_vector3(tip_ms - ankle)
         } else {
             goal
         };
@@ -93,14 +95,10 @@ pub(super) fn lower_hips(
         // at 0.9999 of their length; held to 0.999, the body was lowered
         // for them through every early swing, and a knee that near
         // straight bends 4° for that tenth of a percent).
-        let animated_tip = ms
-            .get(leg.chain[leg.chain.len() - 1] as usize)
-            .transform_point3(Vec3::ZERO)
-            .distance(ms.get(leg.hip as usize).transform_point3(Vec3::ZERO));
         reach[0] = Reach {
             hip,
             target: tip_goal,
-            length: (length * MAX_EXTENSION).max(animated_tip),
+            length: (length * MAX_EXTENSION).max(tip_ms.distance(hip_ms)),
         };
         // Any leg that cannot reach pulls the body down (SPEC 4.5).
         let cap = loco.params.max_ik_adjustment;
