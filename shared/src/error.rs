@@ -26,6 +26,17 @@ pub enum Error {
     /// A buffer is missing, short, or refers to data we cannot load.
     #[error("glTF buffer {index}: {reason}")]
     Buffer { index: usize, reason: String },
+    /// A buffer view is inconsistent, or its compressed stream does not
+    /// decode.
+    #[error("glTF buffer view {index}: {reason}")]
+    BufferView { index: usize, reason: String },
+    /// The file requires a glTF extension that changes what its skeleton,
+    /// clips or data mean, and Footfall does not implement it.
+    #[error("the file requires the glTF extension {0}, which Footfall does not support")]
+    UnsupportedExtension(String),
+    /// An embedded image cannot be decoded.
+    #[error("image {index}: {reason}")]
+    Image { index: usize, reason: String },
     /// An animation channel or sampler is inconsistent.
     #[error("glTF animation {index}{name}: {reason}", name = fmt_name(.name))]
     Animation {

@@ -87,6 +87,10 @@ pub struct Model {
     pub meshes: Vec<Mesh>,
     pub materials: Vec<Material>,
     pub images: Vec<Image>,
+    /// What the importer had to leave out or assume (one sentence each),
+    /// for the analysis report to pass on.
+    #[serde(default)]
+    pub warnings: Vec<String>,
 }
 
 impl Model {

@@ -551,6 +551,7 @@ fn bare_model(joints: Vec<Joint>, clips: impl FnOnce(&Skeleton) -> Vec<Clip>) ->
         meshes: Vec::new(),
         materials: Vec::new(),
         images: Vec::new(),
+        warnings: Vec::new(),
     }
 }
 

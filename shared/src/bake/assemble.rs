@@ -92,6 +92,7 @@ pub fn assemble(
             meshes,
             materials,
             images: model.images.clone(),
+            warnings: Vec::new(),
         },
         terrain_material,
     ))

@@ -114,6 +114,7 @@ pub(super) fn assemble(parts: Parts) -> Demo {
             meshes: parts.meshes,
             materials: parts.materials,
             images: Vec::new(),
+            warnings: Vec::new(),
         },
         legs: parts.legs.iter().map(|l| l.truth(&rest)).collect(),
         gaits,

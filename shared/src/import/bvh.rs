@@ -119,6 +119,7 @@ pub fn import(text: &[u8], options: &BvhOptions) -> Result<Model, Error> {
         meshes: Vec::new(),
         materials: Vec::new(),
         images: Vec::new(),
+        warnings: Vec::new(),
     })
 }
 

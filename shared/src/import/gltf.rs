@@ -37,10 +37,13 @@ pub fn import(
     bytes: &[u8],
     resolve: &mut dyn FnMut(&str) -> Option<Vec<u8>>,
 ) -> Result<Model, Error> {
-    let (json, blob) = parse(bytes)?;
+    let (mut json, blob) = parse(bytes)?;
+    let mut buffers = load_buffers(&json, blob.as_deref(), resolve)?;
+    let warnings = super::extensions::decompress(&mut json, &mut buffers)?;
+    validate(&json)?;
     let src = Source {
         json: &json,
-        buffers: load_buffers(&json, blob.as_deref(), resolve)?,
+        buffers,
     };
     let tree = NodeTree::new(&json)?;
     let included = tree.included(&json)?;
@@ -66,19 +69,43 @@ pub fn import(
         meshes,
         materials,
         images,
+        warnings,
     })
 }
 
-/// Container, JSON and the `gltf` crate's validation, plus checks for the
-/// holes in that validation.
+/// Container and JSON, plus checks for the holes in the `gltf` crate's
+/// validation (which runs once the file is decompressed, [`validate`]).
 fn parse(bytes: &[u8]) -> Result<(json::Root, Option<Vec<u8>>), Error> {
     check_glb_header(bytes)?;
     let fmt = |e: gltf::Error| Error::GltfFormat(e.to_string());
     let raw = gltf::Gltf::from_slice_without_validation(bytes).map_err(fmt)?;
     let json = raw.document.into_json();
     check_what_validation_assumes(&json)?;
-    let document = gltf::Document::from_json(json).map_err(fmt)?;
-    Ok((document.into_json(), raw.blob))
+    Ok((json, raw.blob))
+}
+
+/// The `gltf` crate's validation, less its one departure from the spec: an
+/// accessor with neither a buffer view nor sparse values is legal (all
+/// zeros, which the accessor reader gives, within its element limit).
+fn validate(root: &json::Root) -> Result<(), Error> {
+    use json::validation::{Error as E, Validate};
+    let mut errors = Vec::new();
+    root.validate(root, json::Path::new, &mut |path, error| {
+        let path = path().to_string();
+        let zeros = matches!(error, E::Missing)
+            && path.starts_with("accessors[")
+            && path.ends_with("].bufferView");
+        if !zeros {
+            errors.push(format!("{path}: {error}"));
+        }
+    });
+    if errors.is_empty() {
+        return Ok(());
+    }
+    Err(Error::GltfFormat(format!(
+        "invalid glTF: {}",
+        errors.join("; ")
+    )))
 }
 
 /// The `gltf` crate subtracts the header size from the declared length
@@ -134,6 +161,10 @@ fn load_buffers<'a>(
     let mut data = Vec::with_capacity(json.buffers.len().min(64));
     for (index, b) in json.buffers.iter().enumerate() {
         let berr = |reason: String| Error::Buffer { index, reason };
+        if b.uri.is_none() && super::meshopt::is_fallback(b) {
+            data.push(Cow::Borrowed(&[][..]));
+            continue;
+        }
         let bytes: Cow<[u8]> =
             match &b.uri {
                 None => Cow::Borrowed(blob.ok_or_else(|| {
@@ -608,11 +639,15 @@ fn read_images(
     Ok(images)
 }
 
-fn sniff_image(bytes: &[u8]) -> Option<&'static str> {
+pub(crate) fn sniff_image(bytes: &[u8]) -> Option<&'static str> {
     if bytes.starts_with(b"\x89PNG\r\n\x1a\n") {
         Some("image/png")
     } else if bytes.starts_with(&[0xFF, 0xD8, 0xFF]) {
         Some("image/jpeg")
+    } else if bytes.len() >= 12 && bytes.starts_with(b"RIFF") && &bytes[8..12] == b"WEBP" {
+        Some("image/webp")
+    } else if bytes.starts_with(b"\xABKTX 20\xBB\r\n\x1a\n") {
+        Some("image/ktx2")
     } else {
         None
     }
@@ -745,7 +780,10 @@ fn read_primitive(
                 .map(Vec2::from_slice)
                 .collect();
             same_len("TEXCOORD_0", v.len())?;
-            v
+            match uv_transform(src.json, prim.material.map(|m| m.value()))? {
+                Some(t) => v.into_iter().map(t).collect(),
+                None => v,
+            }
         }
         None => Vec::new(),
     };
@@ -776,6 +814,31 @@ fn read_primitive(
         weights,
         indices,
         material,
+    }))
+}
+
+/// The base colour texture's `KHR_texture_transform`, as a map on UVs:
+/// offset · rotation · scale, as the extension defines it.
+fn uv_transform(
+    json: &json::Root,
+    material: Option<usize>,
+) -> Result<Option<impl Fn(Vec2) -> Vec2>, Error> {
+    let Some(t) = material
+        .and_then(|m| json.materials.get(m))
+        .and_then(|m| m.pbr_metallic_roughness.base_color_texture.as_ref())
+        .and_then(|info| info.extensions.as_ref())
+        .and_then(|e| e.texture_transform.as_ref())
+    else {
+        return Ok(None);
+    };
+    let (offset, scale) = (Vec2::from(t.offset.0), Vec2::from(t.scale.0));
+    if !(offset.is_finite() && scale.is_finite() && t.rotation.0.is_finite()) {
+        return Err(Error::invalid("has a non-finite KHR_texture_transform"));
+    }
+    let (sin, cos) = t.rotation.0.sin_cos();
+    Ok(Some(move |uv: Vec2| {
+        let s = uv * scale;
+        offset + Vec2::new(cos * s.x + sin * s.y, cos * s.y - sin * s.x)
     }))
 }
 

@@ -8,4 +8,8 @@
 mod accessor;
 pub(crate) use accessor::usize_of;
 pub mod bvh;
+mod decoded;
+mod draco;
+pub mod extensions;
 pub mod gltf;
+mod meshopt;

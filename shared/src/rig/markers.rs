@@ -494,6 +494,7 @@ mod tests {
             meshes: vec![mesh],
             materials: Vec::new(),
             images: Vec::new(),
+            warnings: Vec::new(),
         };
         (model, rest)
     }
