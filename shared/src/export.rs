@@ -186,7 +186,7 @@ pub fn to_glb_with(model: &Model, options: &Options) -> Result<Vec<u8>, Error> {
         });
     }
 
-    write_images_and_materials(model, &mut bin);
+    write_images_and_materials(model, &mut bin)?;
     for &m in &options.double_sided {
         bin.root.materials[m].double_sided = true;
     }
@@ -228,8 +228,9 @@ pub fn to_glb_with(model: &Model, options: &Options) -> Result<Vec<u8>, Error> {
         .map_err(|e| Error::invalid(format!("writing GLB: {e}")))
 }
 
-fn write_images_and_materials(model: &Model, bin: &mut Bin) {
-    for img in &model.images {
+fn write_images_and_materials(model: &Model, bin: &mut Bin) -> Result<(), Error> {
+    for (i, img) in model.images.iter().enumerate() {
+        let img = crate::image::portable(i, img)?;
         let view = bin.view(&img.bytes, None);
         bin.root.push(json::Image {
             buffer_view: Some(view),
@@ -266,6 +267,7 @@ fn write_images_and_materials(model: &Model, bin: &mut Bin) {
             ..Default::default()
         });
     }
+    Ok(())
 }
 
 /// Meshes rigidly attached to a joint become primitives of that joint's own

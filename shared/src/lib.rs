@@ -34,6 +34,7 @@ pub mod eval;
 pub mod export;
 pub mod footstep;
 pub mod ik;
+pub mod image;
 pub mod import;
 pub mod inspect;
 pub mod math;
