@@ -145,7 +145,7 @@ fn keyframes_agree(packed: &str, a: &Model, b: &Model, extent: f32) {
             cb.sample(&b.skeleton, t, footfall::clip::Wrap::Clamp, &mut pb);
             for j in 0..size {
                 let (x, y) = (pa.locals()[j], pb.locals()[j]);
-                worst_deg = worst_deg.max(x.rotation.angle_between(y.rotation).to_degrees());
+                worst_deg = worst_deg.max(common::rotation_gap_deg(x.rotation, y.rotation));
                 worst_move = worst_move.max((x.translation - y.translation).length());
             }
         }

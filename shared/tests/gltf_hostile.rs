@@ -4,47 +4,9 @@
 
 mod common;
 
+use common::edited;
 use footfall::{import::gltf::import_slice, Error};
 use serde_json::Value;
-
-/// Splits a GLB into its JSON value and binary chunk.
-fn split(glb: &[u8]) -> (Value, Vec<u8>) {
-    let jlen = u32::from_le_bytes(glb[12..16].try_into().unwrap()) as usize;
-    let json: Value = serde_json::from_slice(&glb[20..20 + jlen]).unwrap();
-    let rest = &glb[20 + jlen..];
-    let blen = u32::from_le_bytes(rest[0..4].try_into().unwrap()) as usize;
-    (json, rest[8..8 + blen].to_vec())
-}
-
-/// Packs JSON and binary chunk back into a GLB.
-fn pack(json: &Value, bin: &[u8]) -> Vec<u8> {
-    let mut j = serde_json::to_vec(json).unwrap();
-    while j.len() % 4 != 0 {
-        j.push(b' ');
-    }
-    let mut b = bin.to_vec();
-    while b.len() % 4 != 0 {
-        b.push(0);
-    }
-    let total = 12 + 8 + j.len() + 8 + b.len();
-    let mut out = Vec::with_capacity(total);
-    out.extend_from_slice(b"glTF");
-    out.extend_from_slice(&2u32.to_le_bytes());
-    out.extend_from_slice(&(total as u32).to_le_bytes());
-    out.extend_from_slice(&(j.len() as u32).to_le_bytes());
-    out.extend_from_slice(b"JSON");
-    out.extend_from_slice(&j);
-    out.extend_from_slice(&(b.len() as u32).to_le_bytes());
-    out.extend_from_slice(b"BIN\0");
-    out.extend_from_slice(&b);
-    out
-}
-
-fn edited(file: &str, edit: impl FnOnce(&mut Value, &mut Vec<u8>)) -> Vec<u8> {
-    let (mut json, mut bin) = split(&common::read_data(file));
-    edit(&mut json, &mut bin);
-    pack(&json, &bin)
-}
 
 fn err_of(bytes: &[u8]) -> Error {
     match import_slice(bytes) {

@@ -22,6 +22,53 @@ pub fn read_data(file: &str) -> Vec<u8> {
     std::fs::read(data_path(file)).expect("read test asset")
 }
 
+/// Splits a GLB into its JSON value and binary chunk.
+pub fn split(glb: &[u8]) -> (serde_json::Value, Vec<u8>) {
+    let jlen = u32::from_le_bytes(glb[12..16].try_into().unwrap()) as usize;
+    let json: serde_json::Value = serde_json::from_slice(&glb[20..20 + jlen]).unwrap();
+    let rest = &glb[20 + jlen..];
+    let blen = u32::from_le_bytes(rest[0..4].try_into().unwrap()) as usize;
+    (json, rest[8..8 + blen].to_vec())
+}
+
+/// Packs JSON and binary chunk back into a GLB.
+pub fn pack(json: &serde_json::Value, bin: &[u8]) -> Vec<u8> {
+    let mut j = serde_json::to_vec(json).unwrap();
+    while j.len() % 4 != 0 {
+        j.push(b' ');
+    }
+    let mut b = bin.to_vec();
+    while b.len() % 4 != 0 {
+        b.push(0);
+    }
+    let total = 12 + 8 + j.len() + 8 + b.len();
+    let mut out = Vec::with_capacity(total);
+    out.extend_from_slice(b"glTF");
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&(total as u32).to_le_bytes());
+    out.extend_from_slice(&(j.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"JSON");
+    out.extend_from_slice(&j);
+    out.extend_from_slice(&(b.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"BIN\0");
+    out.extend_from_slice(&b);
+    out
+}
+
+pub fn edited(file: &str, edit: impl FnOnce(&mut serde_json::Value, &mut Vec<u8>)) -> Vec<u8> {
+    let (mut json, mut bin) = split(&read_data(file));
+    edit(&mut json, &mut bin);
+    pack(&json, &bin)
+}
+
+/// The angle between two rotations in degrees, accurate near zero (where
+/// `2 acos |a·b|` loses everything to f32 rounding) and for quaternions a
+/// little off unit length, as dequantised keys are.
+pub fn rotation_gap_deg(a: glam::Quat, b: glam::Quat) -> f32 {
+    let d = a.normalize().inverse() * b.normalize();
+    (2.0 * d.xyz().length().atan2(d.w.abs())).to_degrees()
+}
+
 /// Drives every run of `scenario` on `loco` and checks that each step
 /// joins up: a foot that leaves the ground swings from the footprint it
 /// stood on, and one that comes down (not parked) lands on the footprint
