@@ -13,6 +13,8 @@ pub struct Summary {
     pub meshes: Vec<MeshInfo>,
     pub materials: Vec<MaterialInfo>,
     pub images: usize,
+    /// What the importer left out or assumed.
+    pub warnings: Vec<String>,
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -121,6 +123,7 @@ impl Summary {
                 })
                 .collect(),
             images: model.images.len(),
+            warnings: model.warnings.clone(),
         }
     }
 
@@ -183,6 +186,9 @@ impl Summary {
             self.materials.len(),
             self.images
         );
+        for w in &self.warnings {
+            let _ = writeln!(s, "warning: {w}");
+        }
         s
     }
 }

@@ -81,6 +81,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
+        for w in &report.warnings {
+            eprintln!("warning: {w}");
+        }
         println!("legs:");
         for l in &report.legs {
             println!(

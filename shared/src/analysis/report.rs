@@ -11,6 +11,9 @@ pub struct Report {
     /// Floor height of the clips (SPEC §0), metres.
     pub ground_height_m: f32,
     pub clips: Vec<ClipReport>,
+    /// What the importer left out or assumed (the model's own warnings).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<String>,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -82,6 +85,7 @@ impl Report {
                 .collect(),
             ground_height_m: rig.ground_height,
             clips: clips.iter().map(|a| ClipReport::new(a, rig)).collect(),
+            warnings: model.warnings.clone(),
         }
     }
 }
