@@ -59,6 +59,55 @@ fn real_models_answer_what_the_cli_answers() {
 }
 
 #[test]
+fn compressed_models_answer_what_the_cli_answers() {
+    let server = Server::start(&["--demo", "false"]);
+    for file in [
+        "quaternius_UAL1_Standard.meshopt.glb",
+        "quaternius_Mech_Leela.webp_meshopt.glb",
+        "quaternius_Mech_Leela.basisu_quantized.glb",
+    ] {
+        let path = data_path(file);
+        let (status, over_http) = post(&server, &std::fs::read(&path).unwrap());
+        assert_eq!(status, 200, "{file}: {over_http}");
+        let cli: Value =
+            serde_json::from_str(&footfall_ok(&["analyze", path.to_str().unwrap(), "--json"]))
+                .unwrap();
+        assert_eq!(over_http, cli, "{file}: HTTP and CLI disagree");
+        let cycles = over_http["clips"].as_array().unwrap().iter();
+        assert!(
+            cycles.filter(|c| c["kind"] == "cycle").count() >= 2,
+            "{file}"
+        );
+    }
+    // A required extension we do not know, used by the skeleton's nodes:
+    // refused in one sentence naming it.
+    let fox = std::fs::read(data_path("Fox.glb")).unwrap();
+    let jlen = u32::from_le_bytes(fox[12..16].try_into().unwrap()) as usize;
+    let mut json: Value = serde_json::from_slice(&fox[20..20 + jlen]).unwrap();
+    json["extensionsRequired"] = serde_json::json!(["EXT_future_skeleton"]);
+    json["nodes"][0]["extensions"] = serde_json::json!({"EXT_future_skeleton": {}});
+    let mut text = serde_json::to_vec(&json).unwrap();
+    text.resize(text.len().div_ceil(4) * 4, b' ');
+    let rest = &fox[20 + jlen..];
+    let mut glb = b"glTF".to_vec();
+    glb.extend_from_slice(&2u32.to_le_bytes());
+    glb.extend_from_slice(&((20 + text.len() + rest.len()) as u32).to_le_bytes());
+    glb.extend_from_slice(&(text.len() as u32).to_le_bytes());
+    glb.extend_from_slice(b"JSON");
+    glb.extend_from_slice(&text);
+    glb.extend_from_slice(rest);
+    let (s, b) = post(&server, &glb);
+    assert_error(s, &b, 422, "unsupported_extension");
+    assert!(
+        b["error"]["message"]
+            .as_str()
+            .unwrap()
+            .contains("EXT_future_skeleton"),
+        "{b}"
+    );
+}
+
+#[test]
 fn bad_uploads_get_json_errors_and_the_server_keeps_serving() {
     let mut server = Server::start(&["--max-upload-mb", "1"]);
     let fox = std::fs::read(data_path("Fox.glb")).unwrap();

@@ -61,6 +61,10 @@ impl From<footfall::Error> for ApiError {
         let (status, code) = match &e {
             E::NoSkin | E::NoAnimation => (StatusCode::UNPROCESSABLE_ENTITY, "not_animatable"),
             E::Invalid(_) => (StatusCode::UNPROCESSABLE_ENTITY, "unprocessable"),
+            // Well-formed, but needing what we do not implement.
+            E::UnsupportedExtension(_) => {
+                (StatusCode::UNPROCESSABLE_ENTITY, "unsupported_extension")
+            }
             _ => (StatusCode::BAD_REQUEST, "invalid_model"),
         };
         Self::new(status, code, e.to_string())

@@ -639,7 +639,9 @@ fn read_images(
     Ok(images)
 }
 
-pub(crate) fn sniff_image(bytes: &[u8]) -> Option<&'static str> {
+/// The image format from its first bytes, where the file does not say or
+/// says wrongly (PNG, JPEG, WebP, KTX2).
+pub fn sniff_image(bytes: &[u8]) -> Option<&'static str> {
     if bytes.starts_with(b"\x89PNG\r\n\x1a\n") {
         Some("image/png")
     } else if bytes.starts_with(&[0xFF, 0xD8, 0xFF]) {

@@ -205,8 +205,20 @@ impl Gpu {
         }
         let textures = Rc::new(RefCell::new(HashMap::new()));
         for (i, img) in model.images.iter().enumerate() {
-            if meshes.iter().any(|m| m.image == Some(i)) {
-                self.decode_image(i, &img.bytes, &img.mime_type, textures.clone());
+            if !meshes.iter().any(|m| m.image == Some(i)) {
+                continue;
+            }
+            match footfall::import::gltf::sniff_image(&img.bytes).unwrap_or(&img.mime_type) {
+                // Browsers do not read KTX2: transcode it here.
+                "image/ktx2" => match footfall::image::decode(i, img) {
+                    Ok(rgba) => {
+                        if let Some(tex) = upload_rgba(&self.gl, &rgba) {
+                            textures.borrow_mut().insert(i, tex);
+                        }
+                    }
+                    Err(e) => web_sys::console::warn_1(&JsValue::from_str(&e.to_string())),
+                },
+                mime => self.decode_image(i, &img.bytes, mime, textures.clone()),
             }
         }
         let m = Rc::new(GpuModel { meshes, textures });
@@ -214,7 +226,7 @@ impl Gpu {
         Ok(m)
     }
 
-    /// Has the browser decode an image (PNG or JPEG) and uploads it as an
+    /// Has the browser decode an image (PNG, JPEG or WebP) and uploads it as an
     /// sRGB texture when done; until then the mesh is drawn untextured.
     fn decode_image(
         &self,
@@ -242,12 +254,8 @@ impl Gpu {
                 return;
             };
             let bitmap: web_sys::ImageBitmap = bitmap.unchecked_into();
-            let Some(tex) = gl.create_texture() else {
-                return;
-            };
-            gl.bind_texture(Gl::TEXTURE_2D, Some(&tex));
-            let ok = gl
-                .tex_image_2d_with_u32_and_u32_and_image_bitmap(
+            let upload = |gl: &Gl| {
+                gl.tex_image_2d_with_u32_and_u32_and_image_bitmap(
                     Gl::TEXTURE_2D,
                     0,
                     Gl::SRGB8_ALPHA8 as i32,
@@ -255,14 +263,8 @@ impl Gpu {
                     Gl::UNSIGNED_BYTE,
                     &bitmap,
                 )
-                .is_ok();
-            if ok {
-                gl.generate_mipmap(Gl::TEXTURE_2D);
-                gl.tex_parameteri(
-                    Gl::TEXTURE_2D,
-                    Gl::TEXTURE_MIN_FILTER,
-                    Gl::LINEAR_MIPMAP_LINEAR as i32,
-                );
+            };
+            if let Some(tex) = upload_texture(&gl, upload) {
                 into.borrow_mut().insert(index, tex);
             }
         });
@@ -363,4 +365,38 @@ impl Gpu {
         gl.bind_vertex_array(Some(&mesh.vao));
         gl.draw_elements_with_i32(Gl::TRIANGLES, mesh.count, Gl::UNSIGNED_INT, 0);
     }
+}
+
+/// An sRGB texture with mipmaps, its level 0 written by `upload`.
+fn upload_texture(
+    gl: &Gl,
+    upload: impl FnOnce(&Gl) -> Result<(), JsValue>,
+) -> Option<WebGlTexture> {
+    let tex = gl.create_texture()?;
+    gl.bind_texture(Gl::TEXTURE_2D, Some(&tex));
+    upload(gl).ok()?;
+    gl.generate_mipmap(Gl::TEXTURE_2D);
+    gl.tex_parameteri(
+        Gl::TEXTURE_2D,
+        Gl::TEXTURE_MIN_FILTER,
+        Gl::LINEAR_MIPMAP_LINEAR as i32,
+    );
+    Some(tex)
+}
+
+/// Pixels the page decoded itself, as a texture.
+fn upload_rgba(gl: &Gl, image: &footfall::image::Rgba8) -> Option<WebGlTexture> {
+    upload_texture(gl, |gl| {
+        gl.tex_image_2d_with_i32_and_i32_and_i32_and_format_and_type_and_opt_u8_array(
+            Gl::TEXTURE_2D,
+            0,
+            Gl::SRGB8_ALPHA8 as i32,
+            image.width as i32,
+            image.height as i32,
+            0,
+            Gl::RGBA,
+            Gl::UNSIGNED_BYTE,
+            Some(&image.pixels),
+        )
+    })
 }
