@@ -57,4 +57,47 @@ if compgen -G "$data/*.glb" > /dev/null; then
 else
     echo "no .glb files in $data: the gltf corpus starts empty" >&2
 fi
+# compressed: the real meshopt and Draco streams and textures of the data
+# folder's compressed files, each behind the header bytes that make the
+# target wrap it the same way (see fuzz_targets/compressed.rs).
+mkdir -p "$here/corpus/compressed"
+python3 - "$data" "$here/corpus/compressed" <<'PY'
+import json, struct, sys, glob, os
+data, out = sys.argv[1], sys.argv[2]
+def chunks(path):
+    b = open(path, 'rb').read()
+    jl = struct.unpack('<I', b[12:16])[0]
+    return json.loads(b[20:20 + jl]), b[28 + jl:]
+def pick(ok):
+    return next(p for p in range(256) if ok(p))
+modes = ["ATTRIBUTES", "TRIANGLES", "INDICES"]
+n = 0
+for path in sorted(glob.glob(os.path.join(data, '*.glb'))):
+    j, bin = chunks(path)
+    for v in j.get('bufferViews', []):
+        e = v.get('extensions', {}).get('EXT_meshopt_compression')
+        if e and e['byteStride'] % 4 == 0 and e['count'] < 65536:
+            m = modes.index(e['mode'])
+            p = pick(lambda p: p % 3 == 0 and (p >> 2) % 2 == 0 and (p >> 3) % 3 == m and (p >> 5) % 5 == 0)
+            head = bytes([p, e['count'] & 255, e['count'] >> 8, e['byteStride'] // 4])
+            s = bin[e.get('byteOffset', 0):e.get('byteOffset', 0) + e['byteLength']]
+            open(os.path.join(out, 'meshopt-%d' % n), 'wb').write(head + s); n += 1
+    for m in j.get('meshes', []):
+        for pr in m['primitives']:
+            d = pr.get('extensions', {}).get('KHR_draco_mesh_compression')
+            if d:
+                v = j['bufferViews'][d['bufferView']]
+                count = j['accessors'][pr['attributes']['POSITION']]['count']
+                s = bin[v.get('byteOffset', 0):v.get('byteOffset', 0) + v['byteLength']]
+                head = bytes([1, count & 255, (count >> 8) & 255, 0])
+                open(os.path.join(out, 'draco-%d' % n), 'wb').write(head + s); n += 1
+    for i in j.get('images', []):
+        if 'bufferView' in i and i.get('mimeType') in ('image/webp', 'image/ktx2', 'image/png'):
+            k = ['image/png', 'image/webp', 'image/ktx2'].index(i['mimeType'])
+            v = j['bufferViews'][i['bufferView']]
+            s = bin[v.get('byteOffset', 0):v.get('byteOffset', 0) + v['byteLength']]
+            p = pick(lambda p: p % 3 == 2 and (p >> 2) % 3 == k)
+            open(os.path.join(out, 'image-%d' % n), 'wb').write(bytes([p, 0, 0, 0]) + s); n += 1
+print('compressed seeds:', n)
+PY
 ls -l "$here/corpus/bvh" "$here/corpus/gltf"

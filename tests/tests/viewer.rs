@@ -892,3 +892,83 @@ fn debug_views_toggle_by_key_and_a_dropped_glb_is_uploaded_plotted_and_spawned()
         c.close().await.expect("close the browser");
     });
 }
+
+/// Compressed models dropped on the page: the meshopt UAL1 and the Leelas
+/// with WebP (+ meshopt) and KTX2 textures are uploaded, decoded by the
+/// page's own importer, spawned as wanderers that walk on the server, and
+/// drawn; the Leelas' textures reach the GPU (WebP decoded by the browser,
+/// KTX2 transcoded in the page) and are sampled in the frame.
+#[test]
+fn compressed_models_dropped_on_the_page_walk_and_are_drawn_textured() {
+    let _one = ONE_BROWSER.lock().unwrap_or_else(|e| e.into_inner());
+    let server = viewer_server("compressed");
+    let driver = Driver::start();
+    let profile = scratch_dir("viewer-compressed-profile");
+    let files = [
+        "quaternius_UAL1_Standard.meshopt.glb",
+        "quaternius_Mech_Leela.webp_meshopt.glb",
+        "quaternius_Mech_Leela.basisu_quantized.glb",
+    ];
+    runtime().block_on(async {
+        let c = browser(&driver, &profile).await;
+        c.goto(&format!("{}/", server.url))
+            .await
+            .expect("load the page");
+        wait_for(&c, "the stream drawn", 120, |s| {
+            drawing(s) && s["ownCharacter"].is_u64()
+        })
+        .await;
+        let mut spawned = Vec::new();
+        for file in files {
+            let bytes = std::fs::read(data_path(file)).expect("read the model");
+            drop_file(&c, file, &bytes).await;
+            let s = wait_for(&c, "the dropped model spawned", 240, |s| {
+                s["upload"]["file"] == file
+                    && matches!(s["upload"]["stage"].as_str(), Some("done") | Some("error"))
+            })
+            .await;
+            println!("drop {file}: {}", s["upload"]);
+            assert_eq!(s["upload"]["stage"], "done", "{file}: {s}");
+            spawned.push(s["upload"]["character"].as_u64().expect("a character id"));
+        }
+        let s = wait_for(
+            &c,
+            "both Leela textures on the GPU and one sampled",
+            120,
+            |s| {
+                s["texturesLoaded"]["byBrowser"].as_u64().unwrap_or(0) >= 1
+                    && s["texturesLoaded"]["inPage"].as_u64().unwrap_or(0) >= 1
+                    && s["texturedMeshes"].as_u64().unwrap_or(0) >= 1
+                    && s["error"].is_null()
+            },
+        )
+        .await;
+        println!(
+            "textures loaded {}, textured meshes in the frame {}",
+            s["texturesLoaded"], s["texturedMeshes"]
+        );
+        screenshot(&c, "compressed").await;
+        // Each dropped model walks: its wanderer moves on the server.
+        let at = |id: u64| {
+            let list = server_character_list(&server);
+            let c = list.iter().find(|c| c["id"].as_u64() == Some(id)).cloned();
+            xyz(&c.unwrap_or_else(|| panic!("character {id} is gone: {list:?}"))["position"])
+        };
+        // Wanderers stop now and then: sum each one's path over 15 s.
+        let mut last: Vec<[f64; 3]> = spawned.iter().map(|&id| at(id)).collect();
+        let mut walked = vec![0.0f64; spawned.len()];
+        for _ in 0..30 {
+            tokio::time::sleep(std::time::Duration::from_millis(500)).await;
+            for (k, &id) in spawned.iter().enumerate() {
+                let now = at(id);
+                walked[k] += horizontal(last[k], now);
+                last[k] = now;
+            }
+        }
+        for (id, m) in spawned.iter().zip(&walked) {
+            println!("character {id} walked {m:.2} m in 15 s");
+            assert!(*m > 0.5, "character {id} did not walk: {m} m in 15 s");
+        }
+        c.close().await.expect("close the browser");
+    });
+}

@@ -297,6 +297,8 @@ impl App {
         let drawn = self.submit(w, h);
         let upload_ms = drawn.upload_ms;
         self.status.textured_meshes = drawn.textured;
+        self.status.textures_by_browser = self.gpu.textures_loaded.by_browser.get();
+        self.status.textures_in_page = self.gpu.textures_loaded.in_page.get();
         if let Some((x, y)) = pointer.click.take() {
             let (o, d) = self.camera.ray(x, y, w as f32, h as f32);
             if let Some(id) = pick(o, d, &self.list.pickables) {

@@ -30,6 +30,14 @@ pub struct Drawn {
     pub textured: u32,
 }
 
+/// Textures put on the GPU so far: decoded by the browser (PNG, JPEG,
+/// WebP), or by the page itself (KTX2, which browsers do not read).
+#[derive(Default)]
+pub struct TexturesLoaded {
+    pub by_browser: std::cell::Cell<u32>,
+    pub in_page: std::cell::Cell<u32>,
+}
+
 /// One model's meshes and textures (shared by every character of it).
 pub struct GpuModel {
     meshes: Vec<GpuMesh>,
@@ -55,6 +63,7 @@ pub struct Gpu {
     white: WebGlTexture,
     /// By model name, so a reconnect reuses the uploads.
     models: HashMap<String, Rc<GpuModel>>,
+    pub textures_loaded: Rc<TexturesLoaded>,
     terrain: Option<GpuMesh>,
     /// The footprint slab, once per colour: footprint, next.
     markers: Vec<GpuMesh>,
@@ -133,6 +142,7 @@ impl Gpu {
             bones,
             white,
             models: HashMap::new(),
+            textures_loaded: Rc::default(),
             terrain: None,
             markers: Vec::new(),
         };
@@ -214,6 +224,8 @@ impl Gpu {
                     Ok(rgba) => {
                         if let Some(tex) = upload_rgba(&self.gl, &rgba) {
                             textures.borrow_mut().insert(i, tex);
+                            let n = &self.textures_loaded.in_page;
+                            n.set(n.get() + 1);
                         }
                     }
                     Err(e) => web_sys::console::warn_1(&JsValue::from_str(&e.to_string())),
@@ -236,6 +248,7 @@ impl Gpu {
         into: Rc<RefCell<HashMap<usize, WebGlTexture>>>,
     ) {
         let gl = self.gl.clone();
+        let loaded = self.textures_loaded.clone();
         let parts = js_sys::Array::of1(&js_sys::Uint8Array::from(bytes));
         let opts = web_sys::BlobPropertyBag::new();
         opts.set_type(mime);
@@ -266,6 +279,7 @@ impl Gpu {
             };
             if let Some(tex) = upload_texture(&gl, upload) {
                 into.borrow_mut().insert(index, tex);
+                loaded.by_browser.set(loaded.by_browser.get() + 1);
             }
         });
     }

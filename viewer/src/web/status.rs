@@ -29,6 +29,9 @@ pub struct Status {
     pub upload_ms: f64,
     /// Meshes drawn with their glTF base colour texture in the last frame.
     pub textured_meshes: u32,
+    /// Textures on the GPU: decoded by the browser, and in the page.
+    pub textures_by_browser: u32,
+    pub textures_in_page: u32,
     /// Running totals, ms, for averages over any interval (a test reads
     /// them twice): work, update and decoding (per `frames_decoded`).
     pub totals: Totals,
@@ -134,6 +137,10 @@ impl Status {
         set(&o, "drawMs", self.draw_ms.into());
         set(&o, "uploadMs", self.upload_ms.into());
         set(&o, "texturedMeshes", self.textured_meshes.into());
+        let tx = js_sys::Object::new();
+        set(&tx, "byBrowser", self.textures_by_browser.into());
+        set(&tx, "inPage", self.textures_in_page.into());
+        set(&o, "texturesLoaded", tx.into());
         let t = js_sys::Object::new();
         set(&t, "workMs", self.totals.work_ms.into());
         set(&t, "updateMs", self.totals.update_ms.into());
