@@ -7,6 +7,7 @@ use footfall::{
     demo::{self, Demo, DemoOptions, GaitKind, GaitTruth},
     math::{cyclic, cyclic_forward},
     rig::Rig,
+    Clip, Property, Track, Wrap,
 };
 
 /// The rig as the generator built it, so these tests measure the
@@ -275,4 +276,270 @@ fn steady_built_in_cycles_need_almost_no_surge() {
             assert!(up < 0.006 * leg, "{name} {}: {up}", truth.clip);
         }
     }
+}
+
+/// How an exporter may miss a loop's seam by a frame.
+#[derive(Clone, Copy, Debug)]
+enum Miss {
+    /// The closing key (equal to the first) is left out: the clip ends a
+    /// frame short of its start.
+    Dropped,
+    /// The closing key is written twice: the pose holds a frame.
+    Duplicated,
+    /// Every key a frame late: the clip holds its first pose for a frame.
+    Shifted,
+    /// One key past the closing one: the clip runs a frame into the next
+    /// loop.
+    Overlap,
+}
+
+const MISSES: [Miss; 4] = [
+    Miss::Dropped,
+    Miss::Duplicated,
+    Miss::Shifted,
+    Miss::Overlap,
+];
+
+/// `clip` (a built-in loop: keys a frame apart, the last equal to the
+/// first) exported with its seam missed as `miss` says.
+fn missed(clip: &Clip, skeleton: &footfall::Skeleton, miss: Miss) -> Clip {
+    let tracks = clip
+        .tracks()
+        .iter()
+        .map(|t| {
+            let c = t.property().components();
+            let mut times = t.times().to_vec();
+            let mut values = t.values().to_vec();
+            let n = times.len();
+            let frame = times[1] - times[0];
+            let key = |k: usize| values[k * c..(k + 1) * c].to_vec();
+            match miss {
+                Miss::Dropped => {
+                    times.pop();
+                    values.truncate((n - 1) * c);
+                }
+                Miss::Duplicated => {
+                    times.push(times[n - 1] + frame);
+                    values.extend(key(n - 1));
+                }
+                Miss::Shifted => times.iter_mut().for_each(|x| *x += frame),
+                Miss::Overlap => {
+                    // The next loop's second key: a translation keeps
+                    // travelling (root motion), a rotation repeats.
+                    let mut next = key(1);
+                    if t.property() == Property::Translation {
+                        for (i, v) in next.iter_mut().enumerate() {
+                            *v += values[(n - 1) * c + i] - values[i];
+                        }
+                    }
+                    times.push(times[n - 1] + frame);
+                    values.extend(next);
+                }
+            }
+            Track::new(t.joint(), t.property(), t.interpolation(), times, values).unwrap()
+        })
+        .collect();
+    Clip::new(clip.name.clone(), tracks, skeleton).unwrap()
+}
+
+/// Every built-in's gaits with their seams missed each way.
+fn each_missed(options: &DemoOptions, mut f: impl FnMut(&str, &Demo, &GaitTruth, Miss, Clip)) {
+    for name in demo::NAMES {
+        let d = demo::build(name, options).unwrap();
+        for truth in d.gaits.iter().filter(|g| g.kind == GaitKind::Cycle) {
+            let clip = d.model.clip(&truth.clip).unwrap();
+            for miss in MISSES {
+                f(name, &d, truth, miss, missed(clip, &d.model.skeleton, miss));
+            }
+        }
+    }
+}
+
+/// Analyses every built-in gait with its seam missed each way in
+/// `misses` and checks it against the truth (issue 3's bars), its period
+/// within a hundredth of the truth's.
+fn check_missed(options: &DemoOptions, misses: &[Miss]) {
+    each_missed(options, |name, d, truth, miss, clip| {
+        if !misses
+            .iter()
+            .any(|m| std::mem::discriminant(m) == std::mem::discriminant(&miss))
+        {
+            return;
+        }
+        let rig = truth_rig(d);
+        let a = analysis::analyse(&d.model, &clip, &rig, &AnalysisOptions::default()).unwrap();
+        let what = format!(
+            "{name} {} {miss:?} ({} fps, root motion {})",
+            truth.clip, options.fps, options.root_motion
+        );
+        check_cycle(&a, truth, &what);
+        let span = a.seam.expect("a missed seam is not the clip as authored");
+        assert!(
+            (span.period_s - truth.duration_s).abs() <= 0.01 * truth.duration_s,
+            "{what}: period {} s, truth {} s",
+            span.period_s,
+            truth.duration_s
+        );
+    });
+}
+
+#[test]
+fn cycles_missing_their_seam_by_a_frame_match_the_truth() {
+    // A held, offset or overlapping seam at every key rate; a dropped
+    // key where the clip has the keys to tell one frame's motion from
+    // two (the quadruped's run at 30 fps, 13 keys a cycle, turns so
+    // sharply at its seam that its dropped key reads as two frames).
+    for fps in [24.0, 30.0, 60.0] {
+        for root_motion in [false, true] {
+            let options = DemoOptions {
+                fps,
+                root_motion,
+                ..Default::default()
+            };
+            check_missed(&options, &[Miss::Duplicated, Miss::Shifted, Miss::Overlap]);
+            if fps >= 60.0 {
+                check_missed(&options, &[Miss::Dropped]);
+            }
+        }
+    }
+}
+
+#[test]
+fn a_dropped_key_at_the_default_key_rate_still_loops() {
+    // At 30 fps every built-in gait with its last key dropped is still a
+    // cycle, its period within a frame of the truth.
+    each_missed(&DemoOptions::default(), |name, d, truth, miss, clip| {
+        if !matches!(miss, Miss::Dropped) {
+            return;
+        }
+        let a =
+            analysis::analyse(&d.model, &clip, &truth_rig(d), &AnalysisOptions::default()).unwrap();
+        assert_eq!(
+            a.kind,
+            ClipKind::Cycle,
+            "{name} {}: {:?}",
+            truth.clip,
+            a.reason
+        );
+        let period = a.seam.unwrap().period_s;
+        assert!(
+            (period - truth.duration_s).abs() <= 1.01 / 30.0,
+            "{name} {}: period {period} s, truth {} s",
+            truth.clip,
+            truth.duration_s
+        );
+    });
+}
+
+#[test]
+fn a_clip_that_ends_far_from_its_start_does_not_loop() {
+    // The same walks cut a quarter of the way short: their last pose is
+    // many frames of their motion from their first.
+    let d = demo::build("biped", &DemoOptions::default()).unwrap();
+    let clip = d.model.clip("walk").unwrap();
+    let tracks = clip
+        .tracks()
+        .iter()
+        .map(|t| {
+            let keep = t.times().len() * 3 / 4;
+            let c = t.property().components();
+            Track::new(
+                t.joint(),
+                t.property(),
+                t.interpolation(),
+                t.times()[..keep].to_vec(),
+                t.values()[..keep * c].to_vec(),
+            )
+            .unwrap()
+        })
+        .collect();
+    let cut = Clip::new("walk", tracks, &d.model.skeleton).unwrap();
+    let a = analysis::analyse(&d.model, &cut, &truth_rig(&d), &AnalysisOptions::default()).unwrap();
+    assert_eq!(a.kind, ClipKind::Other);
+    let reason = a.reason.unwrap();
+    assert!(
+        reason.contains("does not loop") && reason.contains("frames' worth"),
+        "{reason}"
+    );
+}
+
+/// Largest distance any joint moves between consecutive samples `step`
+/// seconds apart over one loop of `clip` played looped: (across the seam,
+/// anywhere else).
+fn seam_and_ordinary_steps(clip: &Clip, skeleton: &footfall::Skeleton, step: f32) -> (f32, f32) {
+    let m = (clip.duration() / step).round() as usize;
+    let mut pose = skeleton.rest_pose();
+    let mut ms = vec![glam::Affine3A::IDENTITY; skeleton.len()];
+    let mut at = |k: usize| -> Vec<glam::Vec3> {
+        clip.sample(
+            skeleton,
+            k as f32 * clip.duration() / m as f32,
+            Wrap::Loop,
+            &mut pose,
+        );
+        footfall::model_space(skeleton, pose.locals(), &mut ms);
+        ms.iter().map(|x| x.translation.into()).collect()
+    };
+    let first = at(0);
+    let mut previous = first.clone();
+    let mut ordinary = 0.0f32;
+    let mut seam = 0.0;
+    for k in 1..=m {
+        // Sample m is time `duration`, which the loop wraps to the start.
+        let here = if k == m { first.clone() } else { at(k) };
+        let largest = previous
+            .iter()
+            .zip(&here)
+            .map(|(a, b)| a.distance(*b))
+            .fold(0.0, f32::max);
+        if k == m {
+            seam = largest;
+        } else {
+            ordinary = ordinary.max(largest);
+        }
+        previous = here;
+    }
+    (seam, ordinary)
+}
+
+#[test]
+fn a_missed_seam_is_closed_for_playback() {
+    each_missed(&DemoOptions::default(), |name, d, truth, miss, clip| {
+        let mut model = d.model.clone();
+        let i = model
+            .clips
+            .iter()
+            .position(|c| c.name == truth.clip)
+            .unwrap();
+        model.clips[i] = clip.clone();
+        let loco = footfall::solver::Locomotion::analyse(
+            std::sync::Arc::new(model),
+            truth_rig(d),
+            &Default::default(),
+        )
+        .unwrap();
+        let sk = &loco.model.skeleton;
+        let played = &loco.model.clips[i];
+        let frame = clip.tracks()[0].times()[1] - clip.tracks()[0].times()[0];
+        // Eight samples a frame: a pop of a frame's motion stands out.
+        let (seam, ordinary) = seam_and_ordinary_steps(played, sk, frame / 8.0);
+        let what = format!("{name} {} {miss:?}", truth.clip);
+        println!("{what}: seam step {seam:.5} m, ordinary up to {ordinary:.5} m");
+        assert!(seam <= 1.05 * ordinary, "{what}: {seam} vs {ordinary}");
+        // Over its loop (a frame long for the dropped key the quadruped's
+        // run turns too sharply at to read; see above).
+        assert!(
+            (played.duration() - truth.duration_s).abs() <= 1.01 * frame,
+            "{what}: played over {} s",
+            played.duration()
+        );
+        // As exported, a clip that ends short or runs past its loop pops.
+        if matches!(miss, Miss::Dropped | Miss::Overlap) {
+            let (raw, ordinary) = seam_and_ordinary_steps(&clip, sk, frame / 8.0);
+            assert!(
+                raw > 2.0 * ordinary,
+                "{what}: as exported {raw} vs {ordinary}"
+            );
+        }
+    });
 }

@@ -399,3 +399,148 @@ fn a_paw_dragged_forward_along_the_floor_has_begun_to_lift() {
         }
     });
 }
+
+/// A model from ../shared/data, its external buffers read beside it.
+fn load_with_buffers(file: &str) -> (Model, Rig) {
+    let path = common::data_path(file);
+    let dir = path.parent().unwrap().to_path_buf();
+    let m = footfall::import::gltf::import(&common::read_data(file), &mut |uri| {
+        std::fs::read(dir.join(uri)).ok()
+    })
+    .unwrap();
+    let rig = detect(&m).expect("legs detected");
+    (m, rig)
+}
+
+/// The clip whose name ends with `suffix` (exporters prefix the rig's).
+fn clip_named<'a>(m: &'a Model, suffix: &str) -> &'a footfall::Clip {
+    let found: Vec<_> = m
+        .clips
+        .iter()
+        .filter(|c| c.name == suffix || c.name.ends_with(&format!("|{suffix}")))
+        .collect();
+    assert_eq!(found.len(), 1, "clip {suffix}");
+    found[0]
+}
+
+/// A file's clips by what they must be: gaits, clips that are not
+/// cycles, and of those the jumps.
+type Expected<'a> = (&'a str, &'a [&'a str], &'a [&'a str], &'a [&'a str]);
+
+#[test]
+fn jumps_are_not_cycles_and_every_gait_is() {
+    let cases: [Expected; 5] = [
+        (
+            "KayKit_Med_MovementBasic.glb",
+            &[
+                "Walking_A",
+                "Walking_B",
+                "Walking_C",
+                "Running_A",
+                "Running_B",
+            ],
+            &[
+                "Jump_Full_Long",
+                "Jump_Full_Short",
+                "Jump_Idle",
+                "Jump_Start",
+                "Jump_Land",
+            ],
+            &["Jump_Full_Long", "Jump_Full_Short"],
+        ),
+        (
+            "KayKit_Med_MovementAdvanced.glb",
+            &[
+                "Running_Strafe_Left",
+                "Running_Strafe_Right",
+                "Walking_Backwards",
+                "Running_HoldingBow",
+                "Running_HoldingRifle",
+                "Sneaking",
+                "Crouching",
+            ],
+            &[
+                "Dodge_Forward",
+                "Dodge_Backward",
+                "Dodge_Left",
+                "Dodge_Right",
+            ],
+            &[],
+        ),
+        (
+            "UAL1/AnimationLibrary_Godot_Standard.gltf",
+            &[
+                "Walk_Loop",
+                "Walk_Formal_Loop",
+                "Jog_Fwd_Loop",
+                "Sprint_Loop",
+                "Crouch_Fwd_Loop",
+            ],
+            &[
+                "Jump_Start",
+                "Jump_Loop",
+                "Jump_Land",
+                "Crouch_Idle_Loop",
+                "Swim_Idle_Loop",
+                "Swim_Fwd_Loop",
+                "Roll",
+                "Death01",
+            ],
+            &["Swim_Idle_Loop", "Roll"],
+        ),
+        (
+            "Leela.glb",
+            &["Walk", "Run"],
+            &["Jump", "Death", "Kick"],
+            &["Jump"],
+        ),
+        (
+            "RobotExpressive.glb",
+            &["Walking", "Running"],
+            &["Jump", "WalkJump", "Death"],
+            &["Jump", "WalkJump"],
+        ),
+    ];
+    for (file, gaits, others, jumps) in cases {
+        let (m, rig) = load_with_buffers(file);
+        let analyse = |name: &str| {
+            analysis::analyse(&m, clip_named(&m, name), &rig, &AnalysisOptions::default()).unwrap()
+        };
+        for name in gaits {
+            let a = analyse(name);
+            assert_eq!(a.kind, ClipKind::Cycle, "{file} {name}: {:?}", a.reason);
+            assert!(a.native_speed_mps > 0.0, "{file} {name}");
+        }
+        for name in others {
+            let a = analyse(name);
+            assert_ne!(a.kind, ClipKind::Cycle, "{file} {name}");
+            if a.kind == ClipKind::Other {
+                assert!(a.reason.is_some(), "{file} {name} says why");
+            }
+        }
+        for name in jumps {
+            let reason = analyse(name).reason.unwrap_or_default();
+            assert!(
+                reason.contains("rises and falls together"),
+                "{file} {name}: {reason}"
+            );
+        }
+    }
+}
+
+#[test]
+fn strafes_go_sideways_and_the_backwards_walk_backwards() {
+    let (m, rig) = load("KayKit_Med_MovementAdvanced.glb");
+    let direction = |name: &str| {
+        analysis::analyse(&m, clip_named(&m, name), &rig, &AnalysisOptions::default())
+            .unwrap()
+            .cycle_direction
+    };
+    // The character faces +Z: its left is +X.
+    let left = direction("Running_Strafe_Left");
+    let right = direction("Running_Strafe_Right");
+    let back = direction("Walking_Backwards");
+    assert!(left.x > 0.8, "{left}");
+    assert!(right.x < -0.8, "{right}");
+    assert!(back.z < -0.95, "{back}");
+}

@@ -1,13 +1,16 @@
 //! Runs the per-leg steps in SPEC order and decides what the clip is: a
-//! cycle (every leg steps, the clip loops, the legs agree on a direction of
-//! travel), a grounded pose (every foot stays planted and the body is
-//! nearly still), or something else, with the reason.
+//! cycle (every leg steps, the clip loops within two frames of its own
+//! motion ([`seam`]), its feet do not all rise and fall together
+//! ([`footfalls`]: a jump is not a gait), it travels at least a fifth of
+//! a leg per loop, and the legs agree on a direction of travel), a
+//! grounded pose (every foot stays planted and the body is nearly
+//! still), or something else, with the reason.
 
 use super::{
-    cycle, floor, footbase,
+    cycle, floor, footbase, footfalls,
     keytimes::{self, KeyTimeError},
     sampling::Samples,
-    stance, surge, AnalysisOptions, ClipAnalysis, ClipKind, LegCycle,
+    seam, stance, surge, AnalysisOptions, ClipAnalysis, ClipKind, LegCycle,
 };
 use crate::{math::flat, Clip, Rig};
 use glam::Vec3;
@@ -16,9 +19,10 @@ use glam::Vec3;
 /// length): breathing, weight shifts, a wagging tail; not a wave or a
 /// punch.
 const STILL_BODY: f32 = 0.3;
-/// A cycle's last pose may differ from its first by this much (× leg
-/// length) once root motion is removed.
-const LOOP_GAP: f32 = 0.1;
+/// A cycle travels at least this far per loop (× leg length): a stride
+/// shorter than a fifth of a leg is shuffling on the spot, whatever the
+/// feet do.
+const MIN_STRIDE: f32 = 0.2;
 /// Each leg's direction must lie within this angle of the mean.
 const DIRECTION_SPREAD_DEG: f32 = 45.0;
 /// A cycle travels at least this far per loop (× mean foot length).
@@ -198,6 +202,7 @@ fn analyse_once(
         curves,
         surge: Vec::new(),
         floor_m: 0.0,
+        seam: (!samples.as_authored).then_some(samples.span),
     };
     let other = |mut out: ClipAnalysis, reason: String| {
         out.kind = ClipKind::Other;
@@ -300,19 +305,27 @@ fn analyse_once(
     out.cycle_direction = direction;
     out.legs = legs;
 
-    if samples.loop_gap > LOOP_GAP * samples.leg_length {
+    if samples.loop_gap > seam::LOOP_FRAMES * samples.frame_motion {
         return other(
             out,
             format!(
-                "does not loop: the last pose differs from the first by {:.3} m",
-                samples.loop_gap
+                "does not loop: the last pose differs from the first by {:.3} m, more than {} frames' worth of the clip's own motion ({:.3} m per frame at most)",
+                samples.loop_gap,
+                seam::LOOP_FRAMES,
+                samples.frame_motion
             ),
         );
     }
-    if distance < MIN_TRAVEL * scale {
+    if let Some(reason) = footfalls::not_a_gait(&out.curves) {
+        return other(out, reason);
+    }
+    if distance < MIN_TRAVEL * scale || distance < MIN_STRIDE * samples.leg_length {
         return other(
             out,
-            format!("the feet lift but the character travels only {distance:.3} m per loop (a jump or stepping on the spot)"),
+            format!(
+                "the feet lift but the character travels only {distance:.3} m per loop, {:.2} leg lengths (stepping on the spot)",
+                distance / samples.leg_length.max(f32::MIN_POSITIVE)
+            ),
         );
     }
     let cos_max = DIRECTION_SPREAD_DEG.to_radians().cos();

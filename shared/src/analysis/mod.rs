@@ -16,10 +16,12 @@ mod classify;
 pub mod cycle;
 pub mod floor;
 pub mod footbase;
+pub mod footfalls;
 pub mod keytimes;
 pub mod plot;
 pub mod report;
 pub mod sampling;
+pub mod seam;
 pub mod stance;
 pub mod surge;
 
@@ -152,6 +154,12 @@ pub struct ClipAnalysis {
     /// from it, and the solver lowers the pose's root by it.
     #[serde(default)]
     pub floor_m: f32,
+    /// Where the loop lies in the clip when it is not the clip as
+    /// authored ([`seam`]): times here are then loop times from its
+    /// start, `duration_s` its period, and the clip is played through
+    /// [`seam::closed`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seam: Option<seam::LoopSpan>,
 }
 
 impl ClipAnalysis {

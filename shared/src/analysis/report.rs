@@ -42,6 +42,11 @@ pub struct ClipReport {
     /// Root displacement per loop that was removed (zero when in place).
     pub root_motion_m: [f32; 3],
     pub samples: usize,
+    /// Where the loop lies in the clip when it is not the clip as
+    /// authored (a dropped, held or offset key; `duration_s` is then the
+    /// loop's period).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seam: Option<super::seam::LoopSpan>,
     pub legs: Vec<LegTimes>,
 }
 
@@ -98,6 +103,7 @@ impl ClipReport {
             cycle_direction: a.cycle_direction.to_array(),
             root_motion_m: a.root_motion.to_array(),
             samples: a.samples,
+            seam: a.seam,
             legs: a
                 .legs
                 .iter()

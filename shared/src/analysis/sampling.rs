@@ -3,13 +3,16 @@
 //! removed here (SPEC §0): the body's horizontal drift over the loop is
 //! subtracted linearly, so every later step sees an in-place cycle.
 
-use super::AnalysisOptions;
+use super::{
+    seam::{self, LoopSpan},
+    AnalysisOptions,
+};
 use crate::{pose::model_space, Clip, Error, Model, Rig, Wrap};
 use glam::{Affine3A, Vec3};
 use serde::{Deserialize, Serialize};
 
-/// One leg's markers over the loop; sample `i` is at clip time
-/// `i / n * duration`.
+/// One leg's markers over the loop; sample `i` is at loop time
+/// `i / n * period` from the loop's start.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct LegCurves {
     pub heel: Vec<Vec3>,
@@ -28,9 +31,16 @@ pub struct Samples {
     pub legs: Vec<LegCurves>,
     /// Horizontal drift removed, per loop.
     pub root_motion: Vec3,
-    /// Largest model-space distance of any joint between the loop's first
-    /// and last pose after drift removal (does the clip loop?).
+    /// Largest model-space distance of any joint between the clip's last
+    /// and first pose after drift removal (does the clip loop?).
     pub loop_gap: f32,
+    /// Largest distance any joint moves in one key interval: what the
+    /// loop gap is measured against ([`seam`]).
+    pub frame_motion: f32,
+    /// The loop within the clip; `duration` is its period.
+    pub span: LoopSpan,
+    /// True when the clip is sampled as authored (a clean loop).
+    pub as_authored: bool,
     /// Largest distance any joint moves from its mean position over the
     /// loop (is the body still?), after drift removal.
     pub body_motion: f32,
@@ -54,6 +64,10 @@ pub fn sample_count(duration: f32, options: &AnalysisOptions) -> usize {
     n.clamp(options.min_samples.max(8), options.max_samples.max(8))
 }
 
+/// Samples one loop of `clip` ([`seam::find`]): over its period from the
+/// loop's start, the bridge past a clip that ends short interpolated back
+/// to the first pose, and what is left of the seam spread over the loop,
+/// so the curves close.
 pub fn sample(
     model: &Model,
     clip: &Clip,
@@ -71,20 +85,22 @@ pub fn sample(
             }
         }
     }
-    let duration = clip.duration();
-    let n = sample_count(duration, options);
     let mut pose = sk.rest_pose();
     let mut ms = vec![Affine3A::IDENTITY; sk.len()];
     let body = body_joint(model, rig);
-
-    // Drift of the body over one loop: the pose at the end minus the pose
-    // at the start (clamped sampling reaches the last key exactly).
-    let at = |t: f32, pose: &mut crate::Pose, ms: &mut [Affine3A]| {
-        clip.sample(sk, t, Wrap::Clamp, pose);
-        model_space(sk, pose.locals(), ms);
+    // Every joint, then each leg's heel and toe-tip markers, at clip time
+    // `t` (clamped sampling reaches the last key exactly).
+    let mut points = |t: f32| -> Vec<Vec3> {
+        clip.sample(sk, t, Wrap::Clamp, &mut pose);
+        model_space(sk, pose.locals(), &mut ms);
+        let mut v: Vec<Vec3> = ms.iter().map(|m| m.translation.into()).collect();
+        for leg in &rig.legs {
+            v.push(ms[leg.ankle as usize].transform_point3(leg.heel_offset));
+            v.push(ms[leg.toe as usize].transform_point3(leg.toe_tip_offset));
+        }
+        v
     };
-    at(0.0, &mut pose, &mut ms);
-    let first: Vec<Vec3> = ms.iter().map(|m| m.translation.into()).collect();
+    let first = points(0.0);
     let leg_length = rig
         .legs
         .iter()
@@ -96,15 +112,28 @@ pub fn sample(
         })
         .sum::<f32>()
         / rig.legs.len().max(1) as f32;
-    at(duration, &mut pose, &mut ms);
-    let last: Vec<Vec3> = ms.iter().map(|m| m.translation.into()).collect();
-    let d = last[body] - first[body];
-    let root_motion = Vec3::new(d.x, 0.0, d.z);
-    let loop_gap = first
-        .iter()
-        .zip(&last)
-        .map(|(a, b)| (*b - root_motion - *a).length())
-        .fold(0.0, f32::max);
+    let seam = seam::find(model, clip, body, leg_length);
+    let LoopSpan {
+        start_s: t0,
+        end_s: t1,
+        period_s: duration,
+    } = seam.span;
+    let n = sample_count(duration, options);
+    let root_motion = seam.drift;
+    let span = t1 - t0;
+    let (start, end) = (points(t0), points(t1));
+    // What the loop's last point misses of its first (drift kept), spread
+    // over the loop when the period ends inside the clip.
+    let residual: Vec<Vec3> = if seam.as_authored || duration > span {
+        Vec::new()
+    } else {
+        let at_period = points(t0 + duration);
+        start
+            .iter()
+            .zip(&at_period)
+            .map(|(a, b)| *a + root_motion - *b)
+            .collect()
+    };
 
     let ground = Vec3::new(0.0, rig.ground_height, 0.0);
     let mut legs: Vec<LegCurves> = rig
@@ -116,29 +145,42 @@ pub fn sample(
             ..Default::default()
         })
         .collect();
-    let mut sum = vec![Vec3::ZERO; sk.len()];
-    let mut all: Vec<Vec3> = Vec::with_capacity(n * sk.len().min(256));
-    let track_body = sk.len() <= 256;
+    let k = sk.len();
+    let mut sum = vec![Vec3::ZERO; k];
+    let mut all: Vec<Vec3> = Vec::with_capacity(n * k.min(256));
+    let track_body = k <= 256;
     for i in 0..n {
         let u = i as f32 / n as f32;
-        at(u * duration, &mut pose, &mut ms);
-        let drift = root_motion * u + ground;
-        for (leg, curves) in rig.legs.iter().zip(&mut legs) {
-            let heel = ms[leg.ankle as usize].transform_point3(leg.heel_offset) - drift;
-            let toe = ms[leg.toe as usize].transform_point3(leg.toe_tip_offset) - drift;
-            curves.heel.push(heel);
-            curves.toe.push(toe);
+        let tau = u * duration;
+        let mut p = if seam.as_authored {
+            points(u * duration)
+        } else if tau <= span {
+            points(t0 + tau)
+        } else {
+            // The bridge from the clip's last pose back to its first.
+            let w = (tau - span) / (duration - span);
+            end.iter()
+                .zip(&start)
+                .map(|(l, a)| l.lerp(*a + root_motion, w))
+                .collect()
+        };
+        for (q, r) in p.iter_mut().zip(&residual) {
+            *q += *r * u;
         }
-        for (j, m) in ms.iter().enumerate() {
-            let p = Vec3::from(m.translation) - drift;
-            sum[j] += p;
+        let drift = root_motion * u + ground;
+        for (l, curves) in legs.iter_mut().enumerate() {
+            curves.heel.push(p[k + 2 * l] - drift);
+            curves.toe.push(p[k + 2 * l + 1] - drift);
+        }
+        for (j, q) in p[..k].iter().enumerate() {
+            let q = *q - drift;
+            sum[j] += q;
             if track_body {
-                all.push(p);
+                all.push(q);
             }
         }
     }
     let body_motion = if track_body {
-        let k = sk.len();
         let mean: Vec<Vec3> = sum.iter().map(|s| *s / n as f32).collect();
         all.iter()
             .enumerate()
@@ -161,27 +203,14 @@ pub fn sample(
         duration,
         legs,
         root_motion,
-        loop_gap,
+        loop_gap: seam.gap_m,
+        frame_motion: seam.frame_motion_m,
+        span: seam.span,
+        as_authored: seam.as_authored,
         body_motion,
         leg_length,
-        samples_per_key: key_spacing(clip) / duration.max(1e-6) * n as f32,
+        samples_per_key: seam::key_spacing(clip) / duration.max(1e-6) * n as f32,
     })
-}
-
-/// Median spacing of consecutive keys over all tracks, seconds (0 for a
-/// single pose).
-fn key_spacing(clip: &Clip) -> f32 {
-    let mut gaps: Vec<f32> = clip
-        .tracks()
-        .iter()
-        .flat_map(|t| t.times().windows(2).map(|w| w[1] - w[0]))
-        .filter(|g| *g > 0.0)
-        .collect();
-    if gaps.is_empty() {
-        return 0.0;
-    }
-    let mid = gaps.len() / 2;
-    *gaps.select_nth_unstable_by(mid, f32::total_cmp).1
 }
 
 /// The joint that carries the body: the deepest common ancestor of every

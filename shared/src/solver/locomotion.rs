@@ -96,6 +96,7 @@ impl Locomotion {
                     .into(),
             ));
         }
+        let model = close_seams(model, &analyses)?;
         let motions = MotionSet::grouped(&analyses, groups, true)?;
         let played = motions
             .motions()
@@ -155,6 +156,24 @@ impl Locomotion {
             lateral_stride,
         })
     }
+}
+
+/// The model with every clip the solver loops (cycles and grounded
+/// poses) whose loop is not the clip as authored replaced by the clip
+/// played over its loop ([`analysis::seam::closed`]): its end then joins
+/// its start without a pop, and the analysis' times are the clip's.
+fn close_seams(model: Arc<Model>, analyses: &[ClipAnalysis]) -> Result<Arc<Model>, Error> {
+    let looped = |a: &ClipAnalysis| a.kind != ClipKind::Other && a.seam.is_some();
+    if !analyses.iter().any(looped) {
+        return Ok(model);
+    }
+    let mut m = (*model).clone();
+    for (clip, a) in m.clips.iter_mut().zip(analyses) {
+        if let (true, Some(span)) = (looped(a), a.seam) {
+            *clip = analysis::seam::closed(clip, &span, &model.skeleton)?;
+        }
+    }
+    Ok(Arc::new(m))
 }
 
 fn rest_leg_length(model: &Model, rig: &Rig) -> f32 {
