@@ -130,9 +130,9 @@ pub fn find(model: &Model, clip: &Clip, body: usize, size: f32) -> Seam {
     if span <= 0.0 || frame <= 0.0 || (authored && gap_m <= CLEAN * frame_motion_m) {
         return seam;
     }
-    if gap_m > LOOP_FRAMES * frame_motion_m {
-        // Not a loop: read as authored, whole (a one-shot's holds and
-        // ends are part of it).
+    if gap_m > LOOP_FRAMES * frame_motion_m || frame_motion_m <= 0.0 {
+        // Not a loop, or a still pose: read as authored, whole (a
+        // one-shot's holds and ends are part of it).
         let d = flat(p.at(duration)[body] - p.at(0.0)[body]);
         return Seam {
             span: LoopSpan {
@@ -193,8 +193,9 @@ fn missed_frames(p: &mut Poser, t0: f32, t1: f32, frame: f32, rate: Vec3) -> i32
     best.1
 }
 
-/// The first and last key times between which the pose changes: keys
-/// before the first change or after the last are holds.
+/// The first and last key times between which the pose changes: up to
+/// [`MAX_MISSED`] keys before the first change or after the last are
+/// holds.
 fn moving_span(p: &mut Poser, keys: &[f32], hold: f32) -> (f32, f32) {
     if keys.len() < 2 {
         return (0.0, 0.0);
@@ -203,12 +204,14 @@ fn moving_span(p: &mut Poser, keys: &[f32], hold: f32) -> (f32, f32) {
         let (x, y) = (p.at(a), p.at(b));
         distance(&x, &y, Vec3::ZERO) <= hold
     };
+    // A seam is missed by a frame or two: longer holds are the clip's.
+    let most = MAX_MISSED as usize;
     let mut i = 0;
-    while i + 1 < keys.len() && still(p, keys[i], keys[i + 1]) {
+    while i < most && i + 1 < keys.len() && still(p, keys[i], keys[i + 1]) {
         i += 1;
     }
     let mut j = keys.len() - 1;
-    while j > i + 1 && still(p, keys[j - 1], keys[j]) {
+    while keys.len() - 1 - j < most && j > i + 1 && still(p, keys[j - 1], keys[j]) {
         j -= 1;
     }
     // Before its first key a clip holds that key.
