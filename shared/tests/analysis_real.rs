@@ -544,3 +544,67 @@ fn strafes_go_sideways_and_the_backwards_walk_backwards() {
     assert!(right.x < -0.8, "{right}");
     assert!(back.z < -0.95, "{back}");
 }
+
+#[test]
+fn a_real_loop_that_holds_its_first_key_is_played_without_the_hold() {
+    // KayKit's gaits hold their first key for a frame before moving: the
+    // loop starts after the hold and lasts a frame less, and the clip the
+    // solver plays is keyed over that loop, its end running into its start
+    // like any frame into the next.
+    let (m, rig) = load("KayKit_Med_MovementBasic.glb");
+    let loco = footfall::solver::Locomotion::analyse(
+        std::sync::Arc::new(m.clone()),
+        rig,
+        &Default::default(),
+    )
+    .unwrap();
+    let sk = &m.skeleton;
+    let mut checked = 0;
+    for (motion, played) in loco.motions.motions().iter().zip(&loco.played) {
+        if motion.kind != ClipKind::Cycle || motion.reversed {
+            continue;
+        }
+        let raw = &m.clips[motion.clip];
+        let clip = &loco.model.clips[motion.clip];
+        let span = played.seam.expect("the held key is trimmed");
+        let frame = analysis::seam::key_spacing(raw);
+        assert!(span.start_s > 0.5 * frame, "{}: {span:?}", raw.name);
+        assert!((clip.duration() - played.duration_s).abs() < 1e-6);
+        assert!(
+            (raw.duration() - clip.duration() - frame).abs() < 0.01 * frame,
+            "{}: {} s played of {} s, frame {frame}",
+            raw.name,
+            clip.duration(),
+            raw.duration()
+        );
+        // Eight samples a frame over the played loop.
+        let steps = (clip.duration() / frame * 8.0).round() as usize;
+        let mut pose = sk.rest_pose();
+        let mut ms = vec![glam::Affine3A::IDENTITY; sk.len()];
+        let mut at = |k: usize| -> Vec<Vec3> {
+            let t = clip.duration() * k as f32 / steps as f32;
+            clip.sample(sk, t, footfall::Wrap::Loop, &mut pose);
+            footfall::model_space(sk, pose.locals(), &mut ms);
+            ms.iter().map(|x| x.translation.into()).collect()
+        };
+        let step = |a: &[Vec3], b: &[Vec3]| {
+            a.iter()
+                .zip(b)
+                .map(|(p, q)| p.distance(*q))
+                .fold(0.0, f32::max)
+        };
+        let poses: Vec<Vec<Vec3>> = (0..steps).map(&mut at).collect();
+        let ordinary = poses
+            .windows(2)
+            .map(|w| step(&w[0], &w[1]))
+            .fold(0.0, f32::max);
+        let seam = step(&poses[steps - 1], &poses[0]);
+        assert!(
+            seam <= 1.05 * ordinary,
+            "{}: {seam} vs {ordinary}",
+            raw.name
+        );
+        checked += 1;
+    }
+    assert!(checked >= 4, "{checked} gaits");
+}
