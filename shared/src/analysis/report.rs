@@ -143,6 +143,13 @@ impl ClipReport {
             d[2],
             self.reason.as_ref().map(|r| format!(" ({r})")).unwrap_or_default()
         );
+        if let Some(l) = &self.seam {
+            let _ = writeln!(
+                s,
+                "  loop: {:.3} s to {:.3} s of the clip, played over {:.3} s",
+                l.start_s, l.end_s, l.period_s
+            );
+        }
         if self.kind == ClipKind::Cycle {
             let _ = writeln!(
                 s,
@@ -174,5 +181,38 @@ impl ClipReport {
             }
         }
         s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_loop_that_is_not_the_clip_is_shown() {
+        let mut c = ClipReport {
+            name: "walk".into(),
+            kind: ClipKind::Cycle,
+            reason: None,
+            duration_s: 1.0,
+            cycle_distance_m: 1.4,
+            native_speed_mps: 1.4,
+            cycle_direction: [0.0, 0.0, 1.0],
+            root_motion_m: [0.0; 3],
+            samples: 200,
+            seam: None,
+            legs: Vec::new(),
+        };
+        assert!(!c.to_text().contains("loop:"));
+        c.seam = Some(super::super::seam::LoopSpan {
+            start_s: 0.0,
+            end_s: 0.9667,
+            period_s: 1.0,
+        });
+        let text = c.to_text();
+        assert!(
+            text.contains("loop: 0.000 s to 0.967 s of the clip, played over 1.000 s"),
+            "{text}"
+        );
     }
 }
