@@ -100,40 +100,12 @@ pub fn sample(
         }
         v
     };
-    let first = points(0.0);
-    let leg_length = rig
-        .legs
-        .iter()
-        .map(|l| {
-            l.chain
-                .windows(2)
-                .map(|w| first[w[0] as usize].distance(first[w[1] as usize]))
-                .sum::<f32>()
-        })
-        .sum::<f32>()
-        / rig.legs.len().max(1) as f32;
+    let leg_length = leg_length(rig, &points(0.0));
     let seam = seam::find(model, clip, body, leg_length);
-    let LoopSpan {
-        start_s: t0,
-        end_s: t1,
-        period_s: duration,
-    } = seam.span;
+    let duration = seam.span.period_s;
     let n = sample_count(duration, options);
     let root_motion = seam.drift;
-    let span = t1 - t0;
-    let (start, end) = (points(t0), points(t1));
-    // What the loop's last point misses of its first (drift kept), spread
-    // over the loop when the period ends inside the clip.
-    let residual: Vec<Vec3> = if seam.as_authored || duration > span {
-        Vec::new()
-    } else {
-        let at_period = points(t0 + duration);
-        start
-            .iter()
-            .zip(&at_period)
-            .map(|(a, b)| *a + root_motion - *b)
-            .collect()
-    };
+    let looped = Looped::new(&seam, &mut points);
 
     let ground = Vec3::new(0.0, rig.ground_height, 0.0);
     let mut legs: Vec<LegCurves> = rig
@@ -147,26 +119,11 @@ pub fn sample(
         .collect();
     let k = sk.len();
     let mut sum = vec![Vec3::ZERO; k];
-    let mut all: Vec<Vec3> = Vec::with_capacity(n * k.min(256));
     let track_body = k <= 256;
+    let mut all: Vec<Vec3> = Vec::with_capacity(if track_body { n * k } else { 0 });
     for i in 0..n {
         let u = i as f32 / n as f32;
-        let tau = u * duration;
-        let mut p = if seam.as_authored {
-            points(u * duration)
-        } else if tau <= span {
-            points(t0 + tau)
-        } else {
-            // The bridge from the clip's last pose back to its first.
-            let w = (tau - span) / (duration - span);
-            end.iter()
-                .zip(&start)
-                .map(|(l, a)| l.lerp(*a + root_motion, w))
-                .collect()
-        };
-        for (q, r) in p.iter_mut().zip(&residual) {
-            *q += *r * u;
-        }
+        let p = looped.at(u, &mut points);
         let drift = root_motion * u + ground;
         for (l, curves) in legs.iter_mut().enumerate() {
             curves.heel.push(p[k + 2 * l] - drift);
@@ -181,11 +138,7 @@ pub fn sample(
         }
     }
     let body_motion = if track_body {
-        let mean: Vec<Vec3> = sum.iter().map(|s| *s / n as f32).collect();
-        all.iter()
-            .enumerate()
-            .map(|(i, p)| (*p - mean[i % k]).length())
-            .fold(0.0, f32::max)
+        farthest_from_mean(&all, &sum, n)
     } else {
         0.0
     };
@@ -211,6 +164,96 @@ pub fn sample(
         leg_length,
         samples_per_key: seam::key_spacing(clip) / duration.max(1e-6) * n as f32,
     })
+}
+
+/// Mean length of the legs along their chains in the pose whose joint
+/// positions are `joints`.
+fn leg_length(rig: &Rig, joints: &[Vec3]) -> f32 {
+    rig.legs
+        .iter()
+        .map(|l| {
+            l.chain
+                .windows(2)
+                .map(|w| joints[w[0] as usize].distance(joints[w[1] as usize]))
+                .sum::<f32>()
+        })
+        .sum::<f32>()
+        / rig.legs.len().max(1) as f32
+}
+
+/// Largest distance of any point from its joint's mean: `all` holds
+/// `sums.len()` points per sample over `n` samples.
+fn farthest_from_mean(all: &[Vec3], sums: &[Vec3], n: usize) -> f32 {
+    let mean: Vec<Vec3> = sums.iter().map(|s| *s / n as f32).collect();
+    all.iter()
+        .enumerate()
+        .map(|(i, p)| (*p - mean[i % mean.len()]).length())
+        .fold(0.0, f32::max)
+}
+
+/// The points (joints, then markers) at a fraction of the clip's loop
+/// ([`seam`]): the clip as authored, or from the loop's start, over the
+/// bridge past a clip that ends short interpolated from its last pose to
+/// its first, and with what the period misses of the first pose spread
+/// over the loop when it ends inside the clip.
+struct Looped {
+    seam: seam::Seam,
+    start: Vec<Vec3>,
+    end: Vec<Vec3>,
+    residual: Vec<Vec3>,
+}
+
+impl Looped {
+    fn new(seam: &seam::Seam, points: &mut impl FnMut(f32) -> Vec<Vec3>) -> Self {
+        let LoopSpan {
+            start_s: t0,
+            end_s: t1,
+            period_s: period,
+        } = seam.span;
+        let (start, end) = (points(t0), points(t1));
+        let residual = if seam.as_authored || period > t1 - t0 {
+            Vec::new()
+        } else {
+            // Drift kept: the next loop starts where the body has gone.
+            let at_period = points(t0 + period);
+            start
+                .iter()
+                .zip(&at_period)
+                .map(|(a, b)| *a + seam.drift - *b)
+                .collect()
+        };
+        Self {
+            seam: *seam,
+            start,
+            end,
+            residual,
+        }
+    }
+
+    fn at(&self, u: f32, points: &mut impl FnMut(f32) -> Vec<Vec3>) -> Vec<Vec3> {
+        let LoopSpan {
+            start_s: t0,
+            end_s: t1,
+            period_s: period,
+        } = self.seam.span;
+        let (tau, span) = (u * period, t1 - t0);
+        let mut p = if self.seam.as_authored {
+            points(u * period)
+        } else if tau <= span {
+            points(t0 + tau)
+        } else {
+            let w = (tau - span) / (period - span);
+            self.end
+                .iter()
+                .zip(&self.start)
+                .map(|(l, a)| l.lerp(*a + self.seam.drift, w))
+                .collect()
+        };
+        for (q, r) in p.iter_mut().zip(&self.residual) {
+            *q += *r * u;
+        }
+        p
+    }
 }
 
 /// The joint that carries the body: the deepest common ancestor of every
