@@ -399,3 +399,212 @@ fn a_paw_dragged_forward_along_the_floor_has_begun_to_lift() {
         }
     });
 }
+
+/// A model from ../shared/data, its external buffers read beside it.
+fn load_with_buffers(file: &str) -> (Model, Rig) {
+    let path = common::data_path(file);
+    let dir = path.parent().unwrap().to_path_buf();
+    let m = footfall::import::gltf::import(&common::read_data(file), &mut |uri| {
+        std::fs::read(dir.join(uri)).ok()
+    })
+    .unwrap();
+    let rig = detect(&m).expect("legs detected");
+    (m, rig)
+}
+
+/// The clip whose name ends with `suffix` (exporters prefix the rig's).
+fn clip_named<'a>(m: &'a Model, suffix: &str) -> &'a footfall::Clip {
+    let found: Vec<_> = m
+        .clips
+        .iter()
+        .filter(|c| c.name == suffix || c.name.ends_with(&format!("|{suffix}")))
+        .collect();
+    assert_eq!(found.len(), 1, "clip {suffix}");
+    found[0]
+}
+
+/// A file's clips by what they must be: gaits, clips that are not
+/// cycles, and of those the jumps.
+type Expected<'a> = (&'a str, &'a [&'a str], &'a [&'a str], &'a [&'a str]);
+
+#[test]
+fn jumps_are_not_cycles_and_every_gait_is() {
+    let cases: [Expected; 5] = [
+        (
+            "KayKit_Med_MovementBasic.glb",
+            &[
+                "Walking_A",
+                "Walking_B",
+                "Walking_C",
+                "Running_A",
+                "Running_B",
+            ],
+            &[
+                "Jump_Full_Long",
+                "Jump_Full_Short",
+                "Jump_Idle",
+                "Jump_Start",
+                "Jump_Land",
+            ],
+            &["Jump_Full_Long", "Jump_Full_Short"],
+        ),
+        (
+            "KayKit_Med_MovementAdvanced.glb",
+            &[
+                "Running_Strafe_Left",
+                "Running_Strafe_Right",
+                "Walking_Backwards",
+                "Running_HoldingBow",
+                "Running_HoldingRifle",
+                "Sneaking",
+                "Crouching",
+            ],
+            &[
+                "Dodge_Forward",
+                "Dodge_Backward",
+                "Dodge_Left",
+                "Dodge_Right",
+            ],
+            &[],
+        ),
+        (
+            "UAL1/AnimationLibrary_Godot_Standard.gltf",
+            &[
+                "Walk_Loop",
+                "Walk_Formal_Loop",
+                "Jog_Fwd_Loop",
+                "Sprint_Loop",
+                "Crouch_Fwd_Loop",
+            ],
+            &[
+                "Jump_Start",
+                "Jump_Loop",
+                "Jump_Land",
+                "Crouch_Idle_Loop",
+                "Swim_Idle_Loop",
+                "Swim_Fwd_Loop",
+                "Roll",
+                "Death01",
+            ],
+            &["Swim_Idle_Loop", "Roll"],
+        ),
+        (
+            "Leela.glb",
+            &["Walk", "Run"],
+            &["Jump", "Death", "Kick"],
+            &["Jump"],
+        ),
+        (
+            "RobotExpressive.glb",
+            &["Walking", "Running"],
+            &["Jump", "WalkJump", "Death"],
+            &["Jump", "WalkJump"],
+        ),
+    ];
+    for (file, gaits, others, jumps) in cases {
+        let (m, rig) = load_with_buffers(file);
+        let analyse = |name: &str| {
+            analysis::analyse(&m, clip_named(&m, name), &rig, &AnalysisOptions::default()).unwrap()
+        };
+        for name in gaits {
+            let a = analyse(name);
+            assert_eq!(a.kind, ClipKind::Cycle, "{file} {name}: {:?}", a.reason);
+            assert!(a.native_speed_mps > 0.0, "{file} {name}");
+        }
+        for name in others {
+            let a = analyse(name);
+            assert_ne!(a.kind, ClipKind::Cycle, "{file} {name}");
+            if a.kind == ClipKind::Other {
+                assert!(a.reason.is_some(), "{file} {name} says why");
+            }
+        }
+        for name in jumps {
+            let reason = analyse(name).reason.unwrap_or_default();
+            assert!(
+                reason.contains("rises and falls together"),
+                "{file} {name}: {reason}"
+            );
+        }
+    }
+}
+
+#[test]
+fn strafes_go_sideways_and_the_backwards_walk_backwards() {
+    let (m, rig) = load("KayKit_Med_MovementAdvanced.glb");
+    let direction = |name: &str| {
+        analysis::analyse(&m, clip_named(&m, name), &rig, &AnalysisOptions::default())
+            .unwrap()
+            .cycle_direction
+    };
+    // The character faces +Z: its left is +X.
+    let left = direction("Running_Strafe_Left");
+    let right = direction("Running_Strafe_Right");
+    let back = direction("Walking_Backwards");
+    assert!(left.x > 0.8, "{left}");
+    assert!(right.x < -0.8, "{right}");
+    assert!(back.z < -0.95, "{back}");
+}
+
+#[test]
+fn a_real_loop_that_holds_its_first_key_is_played_without_the_hold() {
+    // KayKit's gaits hold their first key for a frame before moving: the
+    // loop starts after the hold and lasts a frame less, and the clip the
+    // solver plays is keyed over that loop, its end running into its start
+    // like any frame into the next.
+    let (m, rig) = load("KayKit_Med_MovementBasic.glb");
+    let loco = footfall::solver::Locomotion::analyse(
+        std::sync::Arc::new(m.clone()),
+        rig,
+        &Default::default(),
+    )
+    .unwrap();
+    let sk = &m.skeleton;
+    let mut checked = 0;
+    for (motion, played) in loco.motions.motions().iter().zip(&loco.played) {
+        if motion.kind != ClipKind::Cycle || motion.reversed {
+            continue;
+        }
+        let raw = &m.clips[motion.clip];
+        let clip = &loco.model.clips[motion.clip];
+        let span = played.seam.expect("the held key is trimmed");
+        let frame = analysis::seam::key_spacing(raw);
+        assert!(span.start_s > 0.5 * frame, "{}: {span:?}", raw.name);
+        assert!((clip.duration() - played.duration_s).abs() < 1e-6);
+        assert!(
+            (raw.duration() - clip.duration() - frame).abs() < 0.01 * frame,
+            "{}: {} s played of {} s, frame {frame}",
+            raw.name,
+            clip.duration(),
+            raw.duration()
+        );
+        // Eight samples a frame over the played loop.
+        let steps = (clip.duration() / frame * 8.0).round() as usize;
+        let mut pose = sk.rest_pose();
+        let mut ms = vec![glam::Affine3A::IDENTITY; sk.len()];
+        let mut at = |k: usize| -> Vec<Vec3> {
+            let t = clip.duration() * k as f32 / steps as f32;
+            clip.sample(sk, t, footfall::Wrap::Loop, &mut pose);
+            footfall::model_space(sk, pose.locals(), &mut ms);
+            ms.iter().map(|x| x.translation.into()).collect()
+        };
+        let step = |a: &[Vec3], b: &[Vec3]| {
+            a.iter()
+                .zip(b)
+                .map(|(p, q)| p.distance(*q))
+                .fold(0.0, f32::max)
+        };
+        let poses: Vec<Vec<Vec3>> = (0..steps).map(&mut at).collect();
+        let ordinary = poses
+            .windows(2)
+            .map(|w| step(&w[0], &w[1]))
+            .fold(0.0, f32::max);
+        let seam = step(&poses[steps - 1], &poses[0]);
+        assert!(
+            seam <= 1.05 * ordinary,
+            "{}: {seam} vs {ordinary}",
+            raw.name
+        );
+        checked += 1;
+    }
+    assert!(checked >= 4, "{checked} gaits");
+}

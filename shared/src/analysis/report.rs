@@ -45,6 +45,11 @@ pub struct ClipReport {
     /// Root displacement per loop that was removed (zero when in place).
     pub root_motion_m: [f32; 3],
     pub samples: usize,
+    /// Where the loop lies in the clip when it is not the clip as
+    /// authored (a dropped, held or offset key; `duration_s` is then the
+    /// loop's period).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seam: Option<super::seam::LoopSpan>,
     pub legs: Vec<LegTimes>,
 }
 
@@ -102,6 +107,7 @@ impl ClipReport {
             cycle_direction: a.cycle_direction.to_array(),
             root_motion_m: a.root_motion.to_array(),
             samples: a.samples,
+            seam: a.seam,
             legs: a
                 .legs
                 .iter()
@@ -141,6 +147,13 @@ impl ClipReport {
             d[2],
             self.reason.as_ref().map(|r| format!(" ({r})")).unwrap_or_default()
         );
+        if let Some(l) = &self.seam {
+            let _ = writeln!(
+                s,
+                "  loop: {:.3} s to {:.3} s of the clip, played over {:.3} s",
+                l.start_s, l.end_s, l.period_s
+            );
+        }
         if self.kind == ClipKind::Cycle {
             let _ = writeln!(
                 s,
@@ -172,5 +185,38 @@ impl ClipReport {
             }
         }
         s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_loop_that_is_not_the_clip_is_shown() {
+        let mut c = ClipReport {
+            name: "walk".into(),
+            kind: ClipKind::Cycle,
+            reason: None,
+            duration_s: 1.0,
+            cycle_distance_m: 1.4,
+            native_speed_mps: 1.4,
+            cycle_direction: [0.0, 0.0, 1.0],
+            root_motion_m: [0.0; 3],
+            samples: 200,
+            seam: None,
+            legs: Vec::new(),
+        };
+        assert!(!c.to_text().contains("loop:"));
+        c.seam = Some(super::super::seam::LoopSpan {
+            start_s: 0.0,
+            end_s: 0.9667,
+            period_s: 1.0,
+        });
+        let text = c.to_text();
+        assert!(
+            text.contains("loop: 0.000 s to 0.967 s of the clip, played over 1.000 s"),
+            "{text}"
+        );
     }
 }
