@@ -62,13 +62,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         v
     };
     let options = AnalysisOptions::default();
-    let analyses = clips
+    let mut analyses = clips
         .iter()
         .map(|c| {
             analysis::analyse(&model, c, &rig, &options)
                 .with_context(|| format!("analysing clip '{}'", c.name))
         })
         .collect::<anyhow::Result<Vec<_>>>()?;
+    // The standing pose a model without one gets (as every set-up does).
+    if args.clips.is_empty() {
+        let derived = analysis::standing::derive(&model, &rig, &analyses, &options)
+            .context("deriving a standing pose")?;
+        analyses.extend(derived.map(|(_, a)| a));
+    }
     if let Some(dir) = &args.svg {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
         for a in &analyses {

@@ -163,7 +163,7 @@ async fn read_multipart(
 fn run(bytes: &[u8], rig_json: Option<&str>) -> Result<Report, ApiError> {
     // Uploads are self-contained: external buffers and images are not
     // fetched.
-    let model = import::gltf::import(bytes, &mut |_| None)?;
+    let mut model = import::gltf::import(bytes, &mut |_| None)?;
     let rig = match rig_json {
         Some(text) => RigFile::from_json(text)
             .and_then(|f| f.resolve(&model))
@@ -176,7 +176,7 @@ fn run(bytes: &[u8], rig_json: Option<&str>) -> Result<Report, ApiError> {
             })?,
         None => detect(&model)?,
     };
-    let analyses = analysis::analyse_all(&model, &rig, &AnalysisOptions::default())?;
+    let analyses = analysis::analyse_model(&mut model, &rig, &AnalysisOptions::default())?;
     if !analyses.iter().any(|a| a.kind == ClipKind::Cycle) {
         let reasons: Vec<String> = analyses
             .iter()

@@ -203,6 +203,7 @@ fn analyse_once(
         surge: Vec::new(),
         floor_m: 0.0,
         seam: (!samples.as_authored).then_some(samples.span),
+        derived: None,
     };
     let other = |mut out: ClipAnalysis, reason: String| {
         out.kind = ClipKind::Other;

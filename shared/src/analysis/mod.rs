@@ -23,6 +23,7 @@ pub mod report;
 pub mod sampling;
 pub mod seam;
 pub mod stance;
+pub mod standing;
 pub mod surge;
 
 use crate::{Clip, Error, Model, Rig};
@@ -160,6 +161,10 @@ pub struct ClipAnalysis {
     /// [`seam::closed`].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub seam: Option<seam::LoopSpan>,
+    /// Set when the clip is not the model's own but derived by the
+    /// analysis ([`standing`]): how.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub derived: Option<String>,
 }
 
 impl ClipAnalysis {
@@ -181,6 +186,22 @@ pub fn analyse(
     }
     let samples = sampling::sample(model, clip, rig, options)?;
     Ok(classify::analyse_samples(clip, rig, &samples, options))
+}
+
+/// Analyses every clip of a model and, when none is a grounded pose,
+/// derives a standing pose from its cycles ([`standing`]), which joins the
+/// model's clips (last) with its analysis: what every set-up path uses.
+pub fn analyse_model(
+    model: &mut Model,
+    rig: &Rig,
+    options: &AnalysisOptions,
+) -> Result<Vec<ClipAnalysis>, Error> {
+    let mut analyses = analyse_all(model, rig, options)?;
+    if let Some((clip, analysis)) = standing::derive(model, rig, &analyses, options)? {
+        model.clips.push(clip);
+        analyses.push(analysis);
+    }
+    Ok(analyses)
 }
 
 /// Analyses every clip of a model.

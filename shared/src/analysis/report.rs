@@ -50,6 +50,10 @@ pub struct ClipReport {
     /// loop's period).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub seam: Option<super::seam::LoopSpan>,
+    /// Set when the analysis derived the clip (a standing pose for a model
+    /// with none): how.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub derived: Option<String>,
     pub legs: Vec<LegTimes>,
 }
 
@@ -108,6 +112,7 @@ impl ClipReport {
             root_motion_m: a.root_motion.to_array(),
             samples: a.samples,
             seam: a.seam,
+            derived: a.derived.clone(),
             legs: a
                 .legs
                 .iter()
@@ -147,6 +152,9 @@ impl ClipReport {
             d[2],
             self.reason.as_ref().map(|r| format!(" ({r})")).unwrap_or_default()
         );
+        if let Some(how) = &self.derived {
+            let _ = writeln!(s, "  derived: {how}");
+        }
         if let Some(l) = &self.seam {
             let _ = writeln!(
                 s,
@@ -205,6 +213,7 @@ mod tests {
             root_motion_m: [0.0; 3],
             samples: 200,
             seam: None,
+            derived: None,
             legs: Vec::new(),
         };
         assert!(!c.to_text().contains("loop:"));

@@ -53,9 +53,12 @@ pub struct Locomotion {
 impl Locomotion {
     /// Analyses every clip of `model` with the default options and builds
     /// the setup: the usual way from an imported model and its rig.
+    /// A model without a grounded clip gains a standing pose derived from
+    /// its cycles ([`analysis::standing`]).
     pub fn analyse(model: Arc<Model>, rig: Rig, params: &Params) -> Result<Self, Error> {
-        let analyses = analysis::analyse_all(&model, &rig, &AnalysisOptions::default())?;
-        Self::new(model, rig, analyses, params)
+        let mut model = Arc::unwrap_or_clone(model);
+        let analyses = analysis::analyse_model(&mut model, &rig, &AnalysisOptions::default())?;
+        Self::new(Arc::new(model), rig, analyses, params)
     }
 
     /// Builds the setup from a model, its rig and the analyses of its
