@@ -15,6 +15,7 @@
 //! loop, taken from it). Played over that period ([`closed`]), the clip's end
 //! joins its start with no pop.
 
+use crate::Property;
 use crate::{
     clip::{Interpolation, Track},
     pose::model_space,
@@ -262,7 +263,17 @@ pub fn key_spacing(clip: &Clip) -> f32 {
 /// so looped playback runs from the last frame into the first as from
 /// any frame into the next. Keys after the loop's end (holds, or the
 /// overlap past the period) are dropped.
-pub fn closed(clip: &Clip, span: &LoopSpan, skeleton: &crate::Skeleton) -> Result<Clip, Error> {
+///
+/// `travel` is the root motion over the loop (model space, as analysed):
+/// a translation track that carries it ends on its start plus that travel
+/// instead, so the root keeps moving through the last frame as through
+/// any other, and the solver, taking the travel off, plays it in place.
+pub fn closed(
+    clip: &Clip,
+    span: &LoopSpan,
+    travel: Vec3,
+    skeleton: &crate::Skeleton,
+) -> Result<Clip, Error> {
     let LoopSpan {
         start_s: t0,
         end_s: t1,
@@ -276,18 +287,36 @@ pub fn closed(clip: &Clip, span: &LoopSpan, skeleton: &crate::Skeleton) -> Resul
         )));
     }
     let cut = t1.min(t0 + period);
+    let rest = skeleton.rest_pose();
+    let mut world = vec![glam::Affine3A::IDENTITY; skeleton.len()];
+    crate::pose::model_space(skeleton, rest.locals(), &mut world);
     let tracks = clip
         .tracks()
         .iter()
-        .map(|tr| closed_track(tr, t0, cut, period))
+        .map(|tr| {
+            let local = skeleton.parent(tr.joint()).map_or(travel, |p| {
+                world[p as usize].inverse().transform_vector3(travel)
+            });
+            let carries = tr.property() == Property::Translation
+                && local.length() > 0.0
+                && (tr.sample(cut) - tr.sample(t0)).truncate().dot(local)
+                    > 0.5 * local.length_squared();
+            closed_track(
+                tr,
+                t0,
+                cut,
+                period,
+                if carries { local } else { Vec3::ZERO },
+            )
+        })
         .collect::<Result<Vec<_>, _>>()?;
     Clip::new(clip.name.clone(), tracks, skeleton)
 }
 
 /// One track of [`closed`]: its value at `t0`, its keys inside
-/// `(t0, cut)` moved to start at 0, and its value at `t0` again at
-/// `period`.
-fn closed_track(tr: &Track, t0: f32, cut: f32, period: f32) -> Result<Track, Error> {
+/// `(t0, cut)` moved to start at 0, and its value at `t0` (plus `travel`)
+/// again at `period`.
+fn closed_track(tr: &Track, t0: f32, cut: f32, period: f32, travel: Vec3) -> Result<Track, Error> {
     let c = tr.property().components();
     let cubic = tr.interpolation() == Interpolation::CubicSpline;
     let stride = if cubic { 3 * c } else { c };
@@ -310,6 +339,6 @@ fn closed_track(tr: &Track, t0: f32, cut: f32, period: f32) -> Result<Track, Err
         }
     }
     times.push(period);
-    values.extend(end_key(start));
+    values.extend(end_key(start + travel.extend(0.0)));
     Track::new(tr.joint(), tr.property(), tr.interpolation(), times, values)
 }

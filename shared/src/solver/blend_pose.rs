@@ -34,7 +34,8 @@ const MIN_WEIGHT: f32 = 1e-4;
 
 /// Writes the blend of every motion into `out`: cycles at shared
 /// normalised time `phase` (each at its own offset; backwards copies
-/// mirrored), the grounded pose at `idle_time` seconds. With `surge`,
+/// mirrored, a root-motion cycle's travel taken off so it plays in
+/// place), the grounded pose at `idle_time` seconds. With `surge`,
 /// the root joints carry the cycles' blended body surge
 /// ([`crate::analysis::surge`]) and are lowered by the clips' blended
 /// floors ([`crate::analysis::floor`]); without, the clips are as
@@ -71,6 +72,14 @@ pub fn blend(
                 offset += crate::analysis::surge::at(&played.surge, u) * w;
             }
             let u = if m.reversed { cyclic(1.0 - u) } else { u };
+            // Played in place: the travel a root-motion clip's root makes
+            // by clip fraction `u` comes off (as the analysis took it off).
+            let travel = if m.reversed {
+                -played.root_motion
+            } else {
+                played.root_motion
+            };
+            offset -= travel * u * w;
             u * clip.duration()
         } else {
             idle_time

@@ -173,7 +173,7 @@ fn close_seams(model: Arc<Model>, analyses: &[ClipAnalysis]) -> Result<Arc<Model
     let mut m = (*model).clone();
     for (clip, a) in m.clips.iter_mut().zip(analyses) {
         if let (true, Some(span)) = (looped(a), a.seam) {
-            *clip = analysis::seam::closed(clip, &span, &model.skeleton)?;
+            *clip = analysis::seam::closed(clip, &span, a.root_motion, &model.skeleton)?;
         }
     }
     Ok(Arc::new(m))
