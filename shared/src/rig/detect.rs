@@ -1,6 +1,8 @@
 //! Finding the legs of an unknown model from its geometry and motion, so
 //! nobody has to drag bones into slots (the original product's way).
-//! Joint names are never read: they only appear in messages.
+//! Joint names never decide what is a leg (an arm named "leg" that never
+//! reaches the ground is not one): they only name the legs (step 8) and
+//! appear in messages.
 //!
 //! # Algorithm
 //!
@@ -41,22 +43,33 @@
 //!    dropped while three joints remain.
 //! 6. **Separate feet**: a foot fewer than two segments below the body
 //!    (RobotExpressive's `FootL` hangs off the armature root) is an IK
-//!    effector. It takes the chain, in another limb and at least two
-//!    segments long, whose tip stays nearest to the foot's joints (mean
-//!    distance over the samples, at most [`TRACK_DISTANCE`] × `H`): the
-//!    leg is that chain, with the foot as ankle. If that limb had a foot
-//!    of its own that touches the ground no more often, the separate foot
-//!    replaces it (the shin's tip was near the ground only because the
-//!    foot is); one that touches more often keeps its limb.
+//!    effector. It takes the chain of another limb that carries it: one
+//!    whose tip, at least two segments below its root, stays nearest to
+//!    the foot's joints (mean distance over the samples, at most
+//!    [`TRACK_DISTANCE`] × `H`), the leg being that chain with the foot as
+//!    ankle; else one whose last joint (a shin with no joint at its end,
+//!    Knight) the foot rides at a fixed place beyond, the leg being that
+//!    chain and then the foot (`detect/separate_feet.rs`). If that limb had a
+//!    foot of its own that touches the ground no more often, the separate
+//!    foot replaces it (the shin's tip was near the ground only because
+//!    the foot is); one that touches more often keeps its limb. Pole
+//!    targets and other helpers never touch the ground, so they are no
+//!    feet.
 //! 7. **Toe**: the ankle's child that moves relative to it and has foot
 //!    joints at or below it, reaching lowest on average; else the ankle.
 //!    Markers and foot size come from [`markers`] at the sample where the
 //!    foot stands flat on the floor: touching it, with its sole most level
 //!    (without a mesh: where its joints are collectively lowest).
-//! 8. **Names by geometry**: +X is the character's left. Legs are sided by
-//!    their mean foot position, paired left/right front to back, and
-//!    named `left`/`right`, `front_*`/`hind_*`, `front_*`/`mid_*`/`hind_*`,
-//!    or `leg{k}_left`/`leg{k}_right` (`leg{k}` unpaired), in that order.
+//! 8. **Names**: sides come from the bones' own side words (`Left`,
+//!    `.L`, `_r`, …, see [`side_words`](super::side_words)) when every leg
+//!    has them and they split evenly, else from geometry in the facing
+//!    frame (forward: where the feet point at rest; left: up × forward,
+//!    +X for glTF's +Z-facing character); rows likewise from the hips'
+//!    row words (`Front`, `Hind`, …) else front to back. Legs are paired
+//!    left/right front to back and named `left`/`right`,
+//!    `front_*`/`hind_*`, `front_*`/`mid_*`/`hind_*`, or
+//!    `leg{k}_left`/`leg{k}_right` (`leg{k}` unpaired), in that order
+//!    (`detect/arrange.rs`).
 //! 9. **Ground height** (SPEC §0) = the clip-weighted median over samples
 //!    of the lowest heel or toe-tip marker: the floor the feet stand on.
 //!    SPEC's "lowest marker over all cycles" is the same on clean data,
@@ -73,6 +86,12 @@ use super::{Leg, Rig};
 use crate::{pose, skeleton::JointIndex, Error, Model, Pose, Wrap};
 use glam::{Affine3A, Vec3};
 use std::fmt::Write;
+
+mod arrange;
+mod separate_feet;
+
+pub use arrange::FACING_AGREEMENT;
+pub use separate_feet::{RIDE_ALONG, RIDE_DEVIATION};
 
 /// Most legs a rig may have (detected or from a file).
 pub const MAX_LEGS: usize = 64;
@@ -107,6 +126,10 @@ pub const CENTRE_BAND: f32 = 0.02;
 /// move.
 const STILL_ANGLE: f32 = 1.0 * std::f32::consts::PI / 180.0;
 const STILL_SHIFT: f32 = 0.002;
+
+/// Foot pitches (radians) this close count as equal when choosing a
+/// mesh-less foot's reference sample.
+const PITCH_MARGIN: f32 = 1.0 * std::f32::consts::PI / 180.0;
 
 /// Most joint-samples kept in memory (each a position and a reach: 16 MB).
 /// Long clip lists on big skeletons get fewer samples per clip, down to
@@ -219,7 +242,10 @@ pub fn detect_with(model: &Model, options: &DetectOptions) -> Result<Rig, Error>
             },
         });
     }
-    let legs = arrange(placed, survey.height());
+    let rest = rest_matrices(model);
+    let legs: Vec<Leg> = placed.iter().map(|p| p.leg.clone()).collect();
+    let facing = arrange::facing(&legs, &rest);
+    let legs = arrange::arrange(placed, survey.height(), facing, &model.skeleton);
     let ground_height = survey.ground_height(&legs);
     Ok(Rig {
         legs,
@@ -563,14 +589,6 @@ struct Foot {
     contact: f32,
 }
 
-/// A pairing of a separate foot with the chain that carries it.
-struct Carrier {
-    foot: usize,
-    limb: usize,
-    tip: JointIndex,
-    distance: f32,
-}
-
 impl<'a> Survey<'a> {
     pub(crate) fn new(model: &'a Model, options: &DetectOptions) -> Result<Self, Error> {
         options.validate()?;
@@ -849,179 +867,6 @@ impl<'a> Survey<'a> {
         chain
     }
 
-    /// Step 6: pairs each too-short foot with the chain whose tip follows
-    /// it, replacing that limb's own leg unless that touches the ground
-    /// more often.
-    fn attach_separate_feet(
-        &self,
-        roots: &[JointIndex],
-        legs: &mut Vec<(usize, f32, Found)>,
-        short: Vec<Foot>,
-        verdicts: &mut Vec<Verdict>,
-    ) {
-        let limit = TRACK_DISTANCE * self.motion.height;
-        let mut carriers = Vec::new();
-        let mut nearest: Vec<Option<(JointIndex, f32)>> = Vec::with_capacity(short.len());
-        for (i, foot) in short.iter().enumerate() {
-            let per_limb = self.carriers(roots, foot);
-            nearest.push(
-                per_limb
-                    .iter()
-                    .min_by(|a, b| a.2.total_cmp(&b.2))
-                    .map(|&(_, t, d)| (t, d)),
-            );
-            for (limb, tip, distance) in per_limb {
-                if distance <= limit {
-                    carriers.push(Carrier {
-                        foot: i,
-                        limb,
-                        tip,
-                        distance,
-                    });
-                }
-            }
-        }
-        carriers.sort_by(|a, b| a.distance.total_cmp(&b.distance).then(a.foot.cmp(&b.foot)));
-        let mut foot_done = vec![false; short.len()];
-        let mut limb_taken = vec![false; roots.len()];
-        let mut refused: Vec<Option<String>> = vec![None; short.len()];
-        for c in carriers {
-            if foot_done[c.foot] || limb_taken[c.limb] {
-                continue;
-            }
-            let foot = &short[c.foot];
-            let Some(chain) = self.model.skeleton.chain(roots[c.limb], c.tip) else {
-                continue;
-            };
-            let own = legs.iter().position(|(l, _, _)| *l == c.limb);
-            let mut text = format!(
-                "its chain carries the separate foot {}",
-                self.name(foot.ankle)
-            );
-            if let Some(k) = own {
-                if legs[k].1 > foot.contact {
-                    refused[c.foot] = Some(format!(
-                        "{} follows it but its limb has a foot of its own, {}",
-                        self.name(c.tip),
-                        self.name(legs[k].2.ankle)
-                    ));
-                    continue;
-                }
-                let (_, _, replaced) = legs.remove(k);
-                let _ = write!(
-                    text,
-                    " (its own lowest joint {} only follows that foot)",
-                    self.name(replaced.ankle)
-                );
-            }
-            verdicts.retain(|v| v.limb != c.limb);
-            verdicts.push(Verdict {
-                limb: c.limb,
-                text,
-                blocking: false,
-            });
-            foot_done[c.foot] = true;
-            limb_taken[c.limb] = true;
-            legs.push((
-                foot.limb,
-                foot.contact,
-                Found {
-                    chain: self.strip_fixed_head(chain),
-                    chain_tip: c.tip,
-                    ankle: foot.ankle,
-                },
-            ));
-        }
-        for (i, foot) in short.iter().enumerate() {
-            if foot_done[i] {
-                continue;
-            }
-            verdicts.push(Verdict {
-                limb: foot.limb,
-                text: self.unpaired_reason(foot, nearest[i], refused[i].take(), limit),
-                blocking: true,
-            });
-        }
-        legs.sort_by_key(|(limb, _, _)| *limb);
-    }
-
-    fn unpaired_reason(
-        &self,
-        foot: &Foot,
-        nearest: Option<(JointIndex, f32)>,
-        refused: Option<String>,
-        limit: f32,
-    ) -> String {
-        let sk = &self.model.skeleton;
-        let root = self.limb_root(foot.ankle);
-        let segments = sk.depth(foot.ankle).saturating_sub(sk.depth(root)) + 1;
-        let parent = sk.parent(root).map_or("-", |p| self.name(p));
-        let why = match (refused, nearest) {
-            (Some(r), _) => r,
-            (None, Some((t, d))) => format!(
-                "no chain's tip follows it: the nearest, {}, stays {d:.3} away on average (at most {limit:.3})",
-                self.name(t)
-            ),
-            (None, None) => "no other limb has a chain of two segments to carry it".to_string(),
-        };
-        format!(
-            "foot {} hangs only {segments} segment{} below the body joint {parent} (a leg needs two from hip to ankle), and {why}",
-            self.name(foot.ankle),
-            if segments == 1 { "" } else { "s" }
-        )
-    }
-
-    fn limb_root(&self, j: JointIndex) -> JointIndex {
-        self.limb_of[j as usize].unwrap_or(j)
-    }
-
-    /// For each other limb, its joint at least two segments below the limb
-    /// root that stays nearest to the foot, with the clip-weighted mean
-    /// distance to the nearest foot joint.
-    fn carriers(&self, roots: &[JointIndex], foot: &Foot) -> Vec<(usize, JointIndex, f32)> {
-        let sk = &self.model.skeleton;
-        let foot_joints = self.foot_joints(foot.ankle);
-        let mut out = Vec::new();
-        for (limb, &root) in roots.iter().enumerate() {
-            if limb == foot.limb {
-                continue;
-            }
-            let root_depth = sk.depth(root);
-            let mut best: Option<(JointIndex, f32)> = None;
-            for t in self.members(root) {
-                if sk.depth(t) < root_depth + 2 {
-                    continue;
-                }
-                let d = self.mean_distance(t, &foot_joints);
-                if best.is_none_or(|(_, b)| d < b) {
-                    best = Some((t, d));
-                }
-            }
-            if let Some((t, d)) = best {
-                out.push((limb, t, d));
-            }
-        }
-        out
-    }
-
-    /// Clip-weighted mean over samples of the distance from `t` to the
-    /// nearest of `joints`.
-    fn mean_distance(&self, t: JointIndex, joints: &[JointIndex]) -> f32 {
-        let mut sum = 0.0f32;
-        for (s, sample) in self.motion.samples.iter().enumerate() {
-            if sample.weight == 0.0 {
-                continue;
-            }
-            let p = self.motion.position(s, t);
-            let d = joints
-                .iter()
-                .map(|&f| p.distance(self.motion.position(s, f)))
-                .fold(f32::INFINITY, f32::min);
-            sum += sample.weight * d;
-        }
-        sum
-    }
-
     /// The ankle and the joints below it, at most [`MAX_FOOT_JOINTS`].
     fn foot_joints(&self, ankle: JointIndex) -> Vec<JointIndex> {
         markers::subtree(&self.model.skeleton, ankle)
@@ -1061,7 +906,9 @@ impl<'a> Survey<'a> {
     /// ground (all samples if it never is), the one whose sole is most
     /// level (see [`sole_tilt`]). "Where the foot is lowest" would not do:
     /// Fox's Run sinks its paws 2–4 cm through the floor, tilted. Without
-    /// geometry: where the foot's joints are collectively lowest.
+    /// geometry: the clip sample where the foot's joints are collectively
+    /// lowest (the rest pose counts only without clips: a BVH's rest pose
+    /// hangs from the hips at the origin, its feet far below the floor).
     fn reference_sample(&self, ankle: JointIndex, toe: JointIndex) -> usize {
         let m = &self.motion;
         let sk = &self.model.skeleton;
@@ -1072,15 +919,48 @@ impl<'a> Survey<'a> {
                 return s;
             }
         }
+        self.joint_reference_sample(ankle, markers::toe_end(sk, toe))
+    }
+
+    /// Without geometry: the clip sample where the foot touches the ground
+    /// (its lowest joint within its band; any sample if it never does)
+    /// pitched most nearly as at rest (ankle to the toe's end), where
+    /// skeletons stand their feet flat; among those within
+    /// [`PITCH_MARGIN`] of each other, where its joints are collectively
+    /// lowest (a point foot has no pitch). The rest pose itself is not a
+    /// candidate while there are clips: a BVH's rest pose hangs from hips
+    /// at the origin, its feet far below the floor.
+    fn joint_reference_sample(&self, ankle: JointIndex, end: JointIndex) -> usize {
+        let m = &self.motion;
         let joints = self.foot_joints(ankle);
-        let mut best = (f32::INFINITY, 0usize);
-        for s in 0..m.samples.len() {
-            let h: f32 = joints.iter().map(|&j| m.position(s, j).y).sum();
-            if h < best.0 {
-                best = (h, s);
+        let pitch = |s: usize| {
+            let v = m.position(s, end) - m.position(s, ankle);
+            v.y.atan2(v.with_y(0.0).length())
+        };
+        let touching = |s: usize| {
+            joints
+                .iter()
+                .any(|&j| m.reach(s, j) - m.ground <= self.bands[j as usize])
+        };
+        let rest = pitch(0);
+        let weighted = |s: &usize| m.samples[*s].weight > 0.0;
+        let any_touch = (0..m.samples.len()).filter(weighted).any(touching);
+        let height = |s: usize| joints.iter().map(|&j| m.position(s, j).y).sum::<f32>();
+        // (pitch off rest, joints' summed height, sample)
+        let mut best: Option<(f32, f32, usize)> = None;
+        for s in (0..m.samples.len()).filter(weighted) {
+            if any_touch && !touching(s) {
+                continue;
+            }
+            let (off, h) = ((pitch(s) - rest).abs(), height(s));
+            let better = best.is_none_or(|(b, bh, _)| {
+                off < b - PITCH_MARGIN || (off <= b + PITCH_MARGIN && h < bh)
+            });
+            if better {
+                best = Some((off, h, s));
             }
         }
-        best.1
+        best.map_or(0, |(_, _, s)| s)
     }
 
     /// See [`Survey::reference_sample`]; `None` when the foot owns no
@@ -1318,138 +1198,6 @@ fn common_ancestor(sk: &crate::Skeleton, a: JointIndex, b: JointIndex) -> Option
         b = sk.parent(b)?;
     }
     Some(a)
-}
-
-/// Which side of the character a foot is on.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Side {
-    Left,
-    Right,
-    Middle,
-}
-
-/// A left/right pair (either may be missing), front to back.
-struct Group {
-    left: Option<usize>,
-    right: Option<usize>,
-    z: f32,
-}
-
-/// Step 8: orders legs front to back, left before right, and names them.
-fn arrange(placed: Vec<Placed>, height: f32) -> Vec<Leg> {
-    let n = placed.len();
-    if n == 0 {
-        return Vec::new();
-    }
-    let centre = placed.iter().map(|p| p.position.x).sum::<f32>() / n as f32;
-    let side = |p: &Placed| {
-        let dx = p.position.x - centre;
-        if dx > CENTRE_BAND * height {
-            Side::Left
-        } else if dx < -CENTRE_BAND * height {
-            Side::Right
-        } else {
-            Side::Middle
-        }
-    };
-    let front_first = |ids: &mut Vec<usize>| {
-        ids.sort_by(|&a, &b| {
-            placed[b]
-                .position
-                .z
-                .total_cmp(&placed[a].position.z)
-                .then(a.cmp(&b))
-        })
-    };
-    let pick = |s: Side| {
-        let mut v: Vec<usize> = (0..n).filter(|&i| side(&placed[i]) == s).collect();
-        front_first(&mut v);
-        v
-    };
-    let (left, right, middle) = (pick(Side::Left), pick(Side::Right), pick(Side::Middle));
-    let mut groups = pair_up(&placed, &left, &right, centre);
-    groups.extend(middle.iter().map(|&i| Group {
-        left: Some(i),
-        right: None,
-        z: placed[i].position.z,
-    }));
-    groups.sort_by(|a, b| b.z.total_cmp(&a.z));
-    let pairs_only = groups.iter().all(|g| g.left.is_some() && g.right.is_some());
-    let rows: &[&str] = match (pairs_only, groups.len()) {
-        (true, 1) => &[""],
-        (true, 2) => &["front_", "hind_"],
-        (true, 3) => &["front_", "mid_", "hind_"],
-        _ => &[],
-    };
-    let mut slots: Vec<Option<Leg>> = placed.into_iter().map(|p| Some(p.leg)).collect();
-    let mut legs = Vec::with_capacity(n);
-    for (k, g) in groups.iter().enumerate() {
-        let row = rows
-            .get(k)
-            .map_or_else(|| format!("leg{}_", k + 1), |r| r.to_string());
-        let mut take = |i: Option<usize>, name: String| {
-            if let Some(mut leg) = i.and_then(|i| slots[i].take()) {
-                leg.name = name;
-                legs.push(leg);
-            }
-        };
-        match (g.left, g.right) {
-            (Some(l), Some(r)) => {
-                take(Some(l), format!("{row}left"));
-                take(Some(r), format!("{row}right"));
-            }
-            (one, other) => take(one.or(other), format!("leg{}", k + 1)),
-        }
-    }
-    legs
-}
-
-/// Left and right legs paired front to back: by rank when the counts
-/// match, else nearest mirror images first; leftovers stay single.
-fn pair_up(placed: &[Placed], left: &[usize], right: &[usize], centre: f32) -> Vec<Group> {
-    let group = |l: Option<usize>, r: Option<usize>| {
-        let zs: Vec<f32> = [l, r]
-            .iter()
-            .flatten()
-            .map(|&i| placed[i].position.z)
-            .collect();
-        Group {
-            left: l,
-            right: r,
-            z: zs.iter().sum::<f32>() / zs.len().max(1) as f32,
-        }
-    };
-    if left.len() == right.len() {
-        return left
-            .iter()
-            .zip(right)
-            .map(|(&l, &r)| group(Some(l), Some(r)))
-            .collect();
-    }
-    let mut options: Vec<(f32, usize, usize)> = Vec::new();
-    for &l in left {
-        for &r in right {
-            let (a, b) = (placed[l].position, placed[r].position);
-            let mirror = ((a.x - centre) + (b.x - centre)).abs() + (a.z - b.z).abs();
-            options.push((mirror, l, r));
-        }
-    }
-    options.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
-    let mut used = vec![false; placed.len()];
-    let mut groups = Vec::new();
-    for (_, l, r) in options {
-        if !used[l] && !used[r] {
-            used[l] = true;
-            used[r] = true;
-            groups.push(group(Some(l), Some(r)));
-        }
-    }
-    for &i in left.iter().chain(right) {
-        if !used[i] {
-            groups.push(group(Some(i), None));
-        }
-    }
-    groups
 }
 
 #[cfg(test)]

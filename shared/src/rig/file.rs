@@ -63,9 +63,11 @@ pub struct LegSpec {
     /// bends and reaches lowest (as detection picks it), else the ankle.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub toe: Option<String>,
-    /// Last joint of the IK chain, for rigs whose foot is a separate
-    /// effector (not below the shin); default: the ankle. The chain
-    /// `hip..=chain_tip` needs at least two segments.
+    /// Last joint of the leg's own limb in the IK chain, for rigs whose
+    /// foot is a separate effector (not below the shin); default: the
+    /// ankle. The chain `hip..=chain_tip` needs at least two segments, or
+    /// one when `chain_tip` is a shin whose end carries the foot (the
+    /// chain then ends with the ankle).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub chain_tip: Option<String>,
     /// Heel marker in the ankle's joint space.
@@ -308,25 +310,30 @@ fn resolve_joints(leg: &LegSpec, sk: &Skeleton) -> Result<Joints, Error> {
         None => ankle,
     };
     let tip_name = &sk.joint(chain_tip).name;
-    let Some(chain) = sk.chain(hip, chain_tip) else {
+    let Some(mut chain) = sk.chain(hip, chain_tip) else {
         return Err(Error::invalid(format!(
             "rig file leg '{name}': '{tip_name}' is not below the hip '{}', so they do not form a chain",
             leg.hip
         )));
     };
+    if chain_tip != ankle && (chain.contains(&ankle) || sk.chain(ankle, hip).is_some()) {
+        return Err(Error::invalid(format!(
+            "rig file leg '{name}': the ankle '{}' is on or above the chain to '{tip_name}'; \
+             give chain_tip only when the foot is a separate effector outside the leg chain",
+            leg.ankle
+        )));
+    }
+    // A chain_tip one segment below the hip is a shin with no joint at its
+    // end: the separate foot it carries ends the chain (see `Leg::chain`).
+    if chain_tip != ankle && chain.len() == 2 {
+        chain.push(ankle);
+    }
     if chain.len() < 3 {
         return Err(Error::invalid(format!(
             "rig file leg '{name}': from hip '{}' to '{tip_name}' is {} segment{}; a leg needs at least two",
             leg.hip,
             chain.len() - 1,
             if chain.len() == 2 { "" } else { "s" }
-        )));
-    }
-    if chain_tip != ankle && (chain.contains(&ankle) || sk.chain(ankle, hip).is_some()) {
-        return Err(Error::invalid(format!(
-            "rig file leg '{name}': the ankle '{}' is on or above the chain to '{tip_name}'; \
-             give chain_tip only when the foot is a separate effector outside the leg chain",
-            leg.ankle
         )));
     }
     let toe = match &leg.toe {

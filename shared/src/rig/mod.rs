@@ -5,6 +5,7 @@
 pub mod detect;
 mod file;
 pub mod markers;
+pub mod side_words;
 
 pub use file::{LegSpec, RigFile};
 
@@ -19,13 +20,18 @@ pub struct Leg {
     pub name: String,
     /// The joint where the leg leaves the body (thigh, upper arm, coxa).
     pub hip: JointIndex,
-    /// The joints IK bends, from `hip` down to `chain_tip`, parents first.
-    /// At least three: two segments between hip and ankle.
+    /// The joints IK bends, from `hip` down to `chain_tip`, parents first,
+    /// then, when the chain's last bone has no joint at its far end (the
+    /// shin is the rig's last leg bone and carries a separate foot), the
+    /// ankle itself: the IK target is the last entry's origin. At least
+    /// three: two segments between hip and ankle.
     pub chain: Vec<JointIndex>,
-    /// The joint whose origin must meet the ankle. It is `ankle` itself for
-    /// ordinary legs; rigs that drive the foot as a separate effector
-    /// (RobotExpressive: the feet hang off the armature root) end the
-    /// chain at the shin's tip instead.
+    /// The last joint of the leg's own limb in `chain`. It is `ankle`
+    /// itself for ordinary legs; rigs that drive the foot as a separate
+    /// effector (RobotExpressive, Knight: the feet hang off the armature
+    /// root) end it at the joint that carries the foot: the shin's tip,
+    /// whose origin meets the ankle, or the shin itself when no joint marks
+    /// its tip (the ankle then ends `chain`).
     pub chain_tip: JointIndex,
     /// The joint that rotates the foot (low on the leg for digitigrades).
     pub ankle: JointIndex,
