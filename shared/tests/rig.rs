@@ -14,6 +14,7 @@ use footfall::{
     Property, Rig, Skeleton, Track, Transform,
 };
 use glam::{Affine3A, Quat, Vec3};
+use std::f32::consts::PI;
 
 fn rest_matrices(sk: &Skeleton) -> Vec<Affine3A> {
     let mut m = vec![Affine3A::IDENTITY; sk.len()];
@@ -796,6 +797,84 @@ fn separate_feet_are_carried_by_the_chain_that_follows_them() {
     );
 }
 
+/// Knight's kind of IK rig: each leg is a thigh and a shin with no joint
+/// at the shin's tip; the feet hang off the root. `carried`: the feet are
+/// keyed where the shins end (else they stay where they are at rest while
+/// the legs swing).
+fn shin_end_rig(carried: bool) -> Model {
+    let mut joints = vec![
+        joint("root", None, [0.0; 3]),
+        joint("pelvis", Some(0), [0.0, 0.95, 0.0]),
+        joint("spine", Some(1), [0.0, 0.3, 0.0]),
+        joint("head", Some(2), [0.0, 0.4, 0.0]),
+    ];
+    for (s, x) in [("l", 0.1f32), ("r", -0.1)] {
+        let thigh = joints.len();
+        joints.push(joint(&format!("thigh_{s}"), Some(1), [x, -0.05, 0.0]));
+        joints.push(joint(&format!("shin_{s}"), Some(thigh), [0.0, -0.42, 0.0]));
+        joints.push(joint(&format!("foot_{s}"), Some(0), [x, 0.06, 0.0]));
+        joints.push(joint(
+            &format!("toe_{s}"),
+            Some(thigh + 2),
+            [0.0, -0.04, 0.12],
+        ));
+    }
+    bare_model(joints, |sk| {
+        let keys = 12;
+        let mut tracks = Vec::new();
+        for (side, (thigh, x)) in [(4usize, 0.1f32), (8, -0.1)].into_iter().enumerate() {
+            let angle = |i: usize| {
+                let phase = i as f32 / keys as f32 + 0.5 * side as f32;
+                0.3 * (std::f32::consts::TAU * phase).sin()
+            };
+            let swing: Vec<Quat> = (0..=keys)
+                .map(|i| Quat::from_rotation_x(angle(i)))
+                .collect();
+            tracks.push(rotation_track(thigh, 1.0, &swing));
+            if carried {
+                let feet: Vec<Vec3> = (0..=keys)
+                    .map(|i| Vec3::new(x, 0.9, 0.0) + swing[i] * Vec3::new(0.0, -0.84, 0.0))
+                    .collect();
+                let pitch: Vec<Quat> = (0..=keys)
+                    .map(|i| Quat::from_rotation_x(0.5 * angle(i)))
+                    .collect();
+                tracks.push(translation_track(thigh + 2, 1.0, &feet));
+                tracks.push(rotation_track(thigh + 2, 1.0, &pitch));
+            }
+        }
+        vec![Clip::new("walk", tracks, sk).unwrap()]
+    })
+}
+
+/// The foot rides where the shin ends: the leg is thigh, shin, then the
+/// foot itself, and a rig file reproduces it. Feet the shins do not carry
+/// are not attached to them.
+#[test]
+fn a_shin_with_no_joint_at_its_tip_carries_the_foot_that_rides_it() {
+    let model = shin_end_rig(true);
+    let rig = detect(&model).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(names(&rig), ["left", "right"]);
+    for (l, s) in rig.legs.iter().zip(["l", "r"]) {
+        let chain: Vec<&str> = l.chain.iter().map(|&j| name(&model, j)).collect();
+        assert_eq!(
+            chain,
+            [
+                format!("thigh_{s}"),
+                format!("shin_{s}"),
+                format!("foot_{s}")
+            ]
+        );
+        assert_eq!(name(&model, l.chain_tip), format!("shin_{s}"));
+        assert_eq!(name(&model, l.ankle), format!("foot_{s}"));
+        assert!(l.separate_foot());
+    }
+    let json = RigFile::from_rig(&rig, &model.skeleton).to_json_pretty();
+    let back = RigFile::from_json(&json).unwrap();
+    assert_eq!(back.resolve(&model).unwrap(), rig, "{json}");
+    let e = detect(&shin_end_rig(false)).unwrap_err().to_string();
+    assert!(e.contains("2 foot/feet could not be attached"), "{e}");
+}
+
 #[test]
 fn degenerate_models_are_errors_not_panics() {
     let flat = bare_model(
@@ -968,4 +1047,208 @@ fn a_rig_files_motion_groups_set_up_the_characters_styles() {
         .unwrap()
         .to_string();
     assert!(e.contains("'Punch' is neither"), "{e}");
+}
+
+// ------------------------------------------------------------------ names
+
+/// The built-in biped without meshes, its joints renamed by `rename`.
+fn renamed_biped(rename: impl Fn(&str) -> String) -> Model {
+    let mut model = demo::build("biped", &Default::default()).unwrap().model;
+    model.meshes.clear();
+    model.skins.clear();
+    let joints = model
+        .skeleton
+        .joints()
+        .iter()
+        .map(|j| Joint {
+            name: rename(&j.name),
+            ..j.clone()
+        })
+        .collect();
+    model.skeleton = Skeleton::new(joints).unwrap();
+    model
+}
+
+/// `model` under a new root joint turned half a turn about +Y: it faces
+/// -Z, so its left is -X.
+fn turned(model: &Model) -> Model {
+    let mut joints = vec![Joint {
+        name: "turn".into(),
+        parent: None,
+        rest: Transform::from_translation_rotation(Vec3::ZERO, Quat::from_rotation_y(PI)),
+    }];
+    joints.extend(model.skeleton.joints().iter().map(|j| Joint {
+        parent: Some(j.parent.map_or(0, |p| p + 1)),
+        ..j.clone()
+    }));
+    let skeleton = Skeleton::new(joints).unwrap();
+    let clips = model
+        .clips
+        .iter()
+        .map(|c| {
+            let tracks = c
+                .tracks()
+                .iter()
+                .map(|t| {
+                    let (times, values) = (t.times().to_vec(), t.values().to_vec());
+                    Track::new(
+                        t.joint() + 1,
+                        t.property(),
+                        t.interpolation(),
+                        times,
+                        values,
+                    )
+                    .unwrap()
+                })
+                .collect();
+            Clip::new(c.name.clone(), tracks, &skeleton).unwrap()
+        })
+        .collect();
+    bare_model(skeleton.joints().to_vec(), |_| clips)
+}
+
+/// Mixamo's names for the biped's joints.
+fn mixamo(name: &str) -> String {
+    let side = |s: &str| if s == "l" { "Left" } else { "Right" };
+    let (part, s) = name.rsplit_once('_').unwrap_or((name, ""));
+    let bone = match part {
+        "thigh" => "UpLeg",
+        "shin" => "Leg",
+        "foot" => "Foot",
+        "toe" => "ToeBase",
+        "shoulder" => "Shoulder",
+        "upper_arm" => "Arm",
+        "forearm" => "ForeArm",
+        "hand" => "Hand",
+        _ => return format!("mixamorig:{}", name.to_uppercase()),
+    };
+    format!("mixamorig:{}{bone}", side(s))
+}
+
+/// Names without any side word.
+fn neutral(name: &str) -> String {
+    name.replace("_l", "_a").replace("_r", "_b")
+}
+
+fn hip_names(model: &Model, rig: &Rig) -> Vec<(String, String)> {
+    rig.legs
+        .iter()
+        .map(|l| (l.name.clone(), name(model, l.hip).to_string()))
+        .collect()
+}
+
+/// A character exported facing -Z: with no side words its left leg is
+/// still found from where its feet point (the thigh that was `thigh_l`,
+/// now on -X); with Mixamo's words, the words say the same.
+#[test]
+fn a_character_facing_the_other_way_is_sided_in_its_own_frame() {
+    let model = turned(&renamed_biped(neutral));
+    let rig = detect(&model).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(
+        hip_names(&model, &rig),
+        [
+            ("left".to_string(), "thigh_a".to_string()),
+            ("right".to_string(), "thigh_b".to_string())
+        ]
+    );
+    let m = rest_matrices(&model.skeleton);
+    assert!(m[leg(&rig, "left").ankle as usize].translation.x < 0.0);
+    let model = turned(&renamed_biped(mixamo));
+    let rig = detect(&model).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(
+        hip_names(&model, &rig),
+        [
+            ("left".to_string(), "mixamorig:LeftUpLeg".to_string()),
+            ("right".to_string(), "mixamorig:RightUpLeg".to_string())
+        ]
+    );
+}
+
+/// Where the bones' words and the geometry disagree, the words win: the
+/// rig says which leg is its left (issue 22: a Mixamo `RightUpLeg` was
+/// named `left`). Here the +X leg's bones all say "Right".
+#[test]
+fn legs_are_named_from_their_bones_side_words_first() {
+    let swapped = |n: &str| {
+        let m = mixamo(n);
+        if m.contains("Left") {
+            m.replace("Left", "Right")
+        } else {
+            m.replace("Right", "Left")
+        }
+    };
+    let model = renamed_biped(swapped);
+    let rig = detect(&model).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(names(&rig), ["left", "right"]);
+    let m = rest_matrices(&model.skeleton);
+    for l in &rig.legs {
+        let x = m[l.ankle as usize].translation.x;
+        assert_eq!(l.name == "left", x < 0.0, "{} at x {x}", l.name);
+        assert!(name(&model, l.hip).contains(if l.name == "left" { "Left" } else { "Right" }));
+    }
+}
+
+/// Arms named as legs (a dinosaur's `FrontLeg*`) that never reach the
+/// ground are not legs; the legs keep their row-less names.
+#[test]
+fn arms_named_legs_are_not_legs() {
+    let dino = |n: &str| {
+        let (part, s) = n.rsplit_once('_').unwrap_or((n, ""));
+        let s = s.to_uppercase();
+        match part {
+            "upper_arm" => format!("FrontLeg.{s}"),
+            "forearm" => format!("FrontLeg2.{s}"),
+            "hand" => format!("FrontFoot.{s}"),
+            "thigh" => format!("BackLeg.{s}"),
+            "shin" => format!("BackLeg2.{s}"),
+            "foot" => format!("BackFoot.{s}"),
+            _ => n.to_string(),
+        }
+    };
+    let model = renamed_biped(dino);
+    let rig = detect(&model).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(
+        hip_names(&model, &rig),
+        [
+            ("left".to_string(), "BackLeg.L".to_string()),
+            ("right".to_string(), "BackLeg.R".to_string())
+        ]
+    );
+}
+
+/// Hips with row words name the rows, whatever way the body faces: the
+/// built-in quadruped turned to face -Z, its legs renamed `FrontLeg.L`,
+/// `HindLeg.R`, …
+#[test]
+fn row_words_on_the_hips_name_the_rows() {
+    let mut model = demo::build("quadruped", &Default::default()).unwrap().model;
+    model.meshes.clear();
+    model.skins.clear();
+    let rename = |n: &str| {
+        n.replace("front_", "Front_")
+            .replace("hind_", "Hind_")
+            .replace("_l", ".L")
+            .replace("_r", ".R")
+    };
+    let joints = model
+        .skeleton
+        .joints()
+        .iter()
+        .map(|j| Joint {
+            name: rename(&j.name),
+            ..j.clone()
+        })
+        .collect();
+    model.skeleton = Skeleton::new(joints).unwrap();
+    let model = turned(&model);
+    let rig = detect(&model).unwrap_or_else(|e| panic!("{e}"));
+    let got = hip_names(&model, &rig);
+    let want = [
+        ("front_left", "Front_upper_arm.L"),
+        ("front_right", "Front_upper_arm.R"),
+        ("hind_left", "Hind_thigh.L"),
+        ("hind_right", "Hind_thigh.R"),
+    ];
+    let got: Vec<(&str, &str)> = got.iter().map(|(a, b)| (a.as_str(), b.as_str())).collect();
+    assert_eq!(got, want);
 }

@@ -3,8 +3,8 @@
 //! right number of legs, leaving the body where a person would say (the
 //! thighs, not the arms, of the humanoids); each leg's foot reaches the
 //! floor in the clips (so it is no arm, whatever it is called); each
-//! leg's name agrees
-//! with its bones' own side words and with where it stands.
+//! leg's name agrees with its bones' own side words and with where it
+//! stands; a rig file written from the rig reproduces it.
 //!
 //! The compressed variants (`*.draco.glb`, `*meshopt*`, `*basisu*`,
 //! `*webp*`) are skipped: their extensions do not import yet.
@@ -12,7 +12,7 @@
 mod common;
 
 use footfall::import::{self, bvh::BvhOptions};
-use footfall::rig::detect::detect;
+use footfall::rig::{detect::detect, RigFile};
 use footfall::{demo, model_space, Leg, Model, Rig, Wrap};
 use glam::{Affine3A, Vec3};
 use std::path::{Path, PathBuf};
@@ -213,6 +213,14 @@ fn every_plain_model_file_has_its_legs() {
         let model = load(path);
         let rig = detect(&model).unwrap_or_else(|e| panic!("{file}: {e}"));
         check(file, &model, &rig);
+        // A rig file written from the detected rig reproduces it exactly.
+        let json = RigFile::from_rig(&rig, &model.skeleton).to_json_pretty();
+        let back = RigFile::from_json(&json).expect("the written rig file parses");
+        assert_eq!(
+            back.resolve(&model).expect("it resolves"),
+            rig,
+            "{file}: {json}"
+        );
         let Some((_, legs)) = EXPECTED.iter().find(|(f, _)| *f == file) else {
             continue;
         };
