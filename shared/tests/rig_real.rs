@@ -29,45 +29,70 @@ const ON_FLOOR: f32 = 0.05;
 /// hand, put down in one death or sitting clip, is far below it.
 const FLOOR_SHARE: f32 = 0.2;
 
-/// What a person sees in each file: its legs by name and the joint where
-/// each leaves the body. A file not listed gets the general checks only.
-const EXPECTED: &[(&str, &[(&str, &str)])] = &[
+/// (leg name, hip joint, ankle joint).
+type ExpectedLeg = (&'static str, &'static str, &'static str);
+
+/// What a person sees in each file: its legs by name, the joint where each
+/// leaves the body and the joint that turns its foot. A file not listed
+/// gets the general checks only.
+const EXPECTED: &[(&str, &[ExpectedLeg])] = &[
     (
         "Fox.glb",
         &[
-            ("front_left", "b_LeftUpperArm_09"),
-            ("front_right", "b_RightUpperArm_06"),
-            ("hind_left", "b_LeftLeg01_015"),
-            ("hind_right", "b_RightLeg01_019"),
+            ("front_left", "b_LeftUpperArm_09", "b_LeftHand_011"),
+            ("front_right", "b_RightUpperArm_06", "b_RightHand_08"),
+            ("hind_left", "b_LeftLeg01_015", "b_LeftFoot02_018"),
+            ("hind_right", "b_RightLeg01_019", "b_RightFoot02_022"),
         ],
     ),
     (
         "RobotExpressive.glb",
-        &[("left", "UpperLegL"), ("right", "UpperLegR")],
+        &[
+            ("left", "UpperLegL", "FootL"),
+            ("right", "UpperLegR", "FootR"),
+        ],
     ),
     (
         "KnightCharacter.glb",
-        &[("left", "UpperLeg.L"), ("right", "UpperLeg.R")],
+        &[
+            ("left", "UpperLeg.L", "Foot.L"),
+            ("right", "UpperLeg.R", "Foot.R"),
+        ],
     ),
     (
         "Leela.glb",
-        &[("left", "UpperLeg.L"), ("right", "UpperLeg.R")],
+        &[
+            ("left", "UpperLeg.L", "Foot.L"),
+            ("right", "UpperLeg.R", "Foot.R"),
+        ],
     ),
     (
         "KayKit_Med_MovementBasic.glb",
-        &[("left", "upperleg.l"), ("right", "upperleg.r")],
+        &[
+            ("left", "upperleg.l", "foot.l"),
+            ("right", "upperleg.r", "foot.r"),
+        ],
     ),
     (
         "KayKit_Med_MovementAdvanced.glb",
-        &[("left", "upperleg.l"), ("right", "upperleg.r")],
+        &[
+            ("left", "upperleg.l", "foot.l"),
+            ("right", "upperleg.r", "foot.r"),
+        ],
     ),
     (
         "AnimationLibrary_Godot_Standard.gltf",
-        &[("left", "DEF-thigh.L"), ("right", "DEF-thigh.R")],
+        &[
+            ("left", "DEF-thigh.L", "DEF-foot.L"),
+            ("right", "DEF-thigh.R", "DEF-foot.R"),
+        ],
     ),
     (
         "cmu_131_02_start_walk_stop.bvh",
-        &[("left", "LeftHip"), ("right", "RightHip")],
+        &[
+            ("left", "LeftHip", "LeftAnkle"),
+            ("right", "RightHip", "RightAnkle"),
+        ],
     ),
 ];
 
@@ -225,10 +250,11 @@ fn every_plain_model_file_has_its_legs() {
             continue;
         };
         seen += 1;
-        let got: Vec<(&str, &str)> = rig
+        let joint = |j| model.skeleton.joint(j).name.as_str();
+        let got: Vec<(&str, &str, &str)> = rig
             .legs
             .iter()
-            .map(|l| (l.name.as_str(), model.skeleton.joint(l.hip).name.as_str()))
+            .map(|l| (l.name.as_str(), joint(l.hip), joint(l.ankle)))
             .collect();
         assert_eq!(got, *legs, "{file}");
     }

@@ -38,7 +38,11 @@
 //!    control bone is not a foot.
 //! 5. **Foot and ankle**: a limb with foot joints has one foot; its ankle
 //!    is their lowest common ancestor (the heel and toe joints meet
-//!    there). The leg is hip..=ankle. A leading joint that never moves in
+//!    there). Without geometry a joint is a point: a lone contact joint
+//!    with nothing bending below it, whose parent stands within
+//!    [`POINT_TOE_ANKLE`] × the leg's length of the ground, is a toe and
+//!    that parent the ankle (else it is a point foot, an insect's tip).
+//!    The leg is hip..=ankle. A leading joint that never moves in
 //!    any clip is a fixed offset (CMU's `LHipJoint`), not a hip: it is
 //!    dropped while three joints remain.
 //! 6. **Separate feet**: a foot fewer than two segments below the body
@@ -47,8 +51,8 @@
 //!    whose tip, at least two segments below its root, stays nearest to
 //!    the foot's joints (mean distance over the samples, at most
 //!    [`TRACK_DISTANCE`] × `H`), the leg being that chain with the foot as
-//!    ankle; else one whose last joint (a shin with no joint at its end,
-//!    Knight) the foot rides at a fixed place beyond, the leg being that
+//!    ankle; else one whose last joint (a shin with no joint at its end)
+//!    the foot rides at a fixed place beyond, the leg being that
 //!    chain and then the foot (`detect/separate_feet.rs`). If that limb had a
 //!    foot of its own that touches the ground no more often, the separate
 //!    foot replaces it (the shin's tip was near the ground only because
@@ -126,6 +130,12 @@ pub const CENTRE_BAND: f32 = 0.02;
 /// move.
 const STILL_ANGLE: f32 = 1.0 * std::f32::consts::PI / 180.0;
 const STILL_SHIFT: f32 = 0.002;
+
+/// Without geometry, a lone contact joint's parent standing at most this
+/// fraction of the leg's length above the ground is its ankle (step 5 of
+/// the module docs): ankles stand a tenth to a quarter of a leg up, an
+/// insect's tibia joint over half.
+pub const POINT_TOE_ANKLE: f32 = 0.4;
 
 /// Foot pitches (radians) this close count as equal when choosing a
 /// mesh-less foot's reference sample.
@@ -705,9 +715,45 @@ impl<'a> Survey<'a> {
         }
         ankle.map(|ankle| Foot {
             limb,
-            ankle,
+            ankle: self.ankle_above_point_toe(root, ankle),
             contact,
         })
+    }
+
+    /// Without geometry a joint is a point: a lone contact joint with
+    /// nothing bending below it whose parent stands low (within
+    /// [`POINT_TOE_ANKLE`] × the leg's length of the ground while it
+    /// touches) is the toe of a foot whose ankle is that parent, not a
+    /// point foot: an insect's tibia joint stands far higher over its tip.
+    fn ankle_above_point_toe(&self, root: JointIndex, ankle: JointIndex) -> JointIndex {
+        let sk = &self.model.skeleton;
+        let m = &self.motion;
+        let meshless = m.own_count.iter().all(|&c| c == 0);
+        let Some(parent) = sk.parent(ankle) else {
+            return ankle;
+        };
+        let long_enough = sk.chain(root, parent).is_some_and(|c| c.len() >= 3);
+        if !meshless || !long_enough || self.toe_for(ankle) != ankle {
+            return ankle;
+        }
+        let leg: f32 = sk
+            .chain(root, ankle)
+            .unwrap_or_default()
+            .windows(2)
+            .map(|w| self.rest[w[0] as usize].distance(self.rest[w[1] as usize]))
+            .sum();
+        let (mut sum, mut weight) = (0.0f32, 0.0f32);
+        for (s, sample) in m.samples.iter().enumerate() {
+            if sample.weight > 0.0 && m.reach(s, ankle) - m.ground <= self.bands[ankle as usize] {
+                sum += sample.weight * (m.position(s, parent).y - m.ground);
+                weight += sample.weight;
+            }
+        }
+        if weight > 0.0 && sum / weight <= POINT_TOE_ANKLE * leg {
+            parent
+        } else {
+            ankle
+        }
     }
 
     /// Legs from limbs (steps 3–6 of the module docs).

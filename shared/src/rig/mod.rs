@@ -28,8 +28,8 @@ pub struct Leg {
     pub chain: Vec<JointIndex>,
     /// The last joint of the leg's own limb in `chain`. It is `ankle`
     /// itself for ordinary legs; rigs that drive the foot as a separate
-    /// effector (RobotExpressive, Knight: the feet hang off the armature
-    /// root) end it at the joint that carries the foot: the shin's tip,
+    /// effector (the feet hang off the armature root) end it at the joint
+    /// that carries the foot: the shin's tip,
     /// whose origin meets the ankle, or the shin itself when no joint marks
     /// its tip (the ankle then ends `chain`).
     pub chain_tip: JointIndex,

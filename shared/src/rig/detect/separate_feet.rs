@@ -5,9 +5,9 @@
 //! - **a tip that follows it**: a joint at least two segments below another
 //!   limb's root whose origin stays nearest the foot's joints (mean over the
 //!   samples, at most [`TRACK_DISTANCE`] × `H`): the leg is that chain, with
-//!   the foot as ankle (RobotExpressive, Leela);
+//!   the foot as ankle;
 //! - **a shin that ends at it**: when the limb ends with a bone that has no
-//!   joint at its far end (the shin is the rig's last leg bone, Knight), the
+//!   joint at its far end (the shin is the rig's last leg bone), the
 //!   foot rides at a fixed place in that last joint's frame (at most
 //!   [`RIDE_DEVIATION`] × `H` away from it on average), beyond it as seen
 //!   from its parent: the leg is hip..=that joint, then the foot itself.
