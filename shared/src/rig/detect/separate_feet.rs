@@ -53,6 +53,13 @@ struct Carrier {
     by: Carried,
 }
 
+/// Which feet and limbs are spoken for, and why a foot was refused.
+struct Pairing {
+    foot_done: Vec<bool>,
+    limb_taken: Vec<bool>,
+    refused: Vec<Option<String>>,
+}
+
 impl Survey<'_> {
     /// Pairs each too-short foot with the chain that carries it (see the
     /// module docs), replacing that limb's own leg unless that touches the
@@ -74,79 +81,96 @@ impl Survey<'_> {
             carriers.extend(found);
         }
         carriers.sort_by(|a, b| a.distance.total_cmp(&b.distance).then(a.foot.cmp(&b.foot)));
-        let mut foot_done = vec![false; short.len()];
-        let mut limb_taken = vec![false; roots.len()];
-        let mut refused: Vec<Option<String>> = vec![None; short.len()];
-        for c in carriers {
-            if foot_done[c.foot] || limb_taken[c.limb] {
-                continue;
-            }
-            let foot = &short[c.foot];
-            let Some(mut chain) = self.model.skeleton.chain(roots[c.limb], c.tip) else {
-                continue;
-            };
-            if c.by == Carried::End {
-                chain.push(foot.ankle);
-            }
-            let own = legs.iter().position(|(l, _, _)| *l == c.limb);
-            let mut text = format!(
-                "its chain carries the separate foot {}",
-                self.name(foot.ankle)
-            );
-            let mut replaced = None;
-            if let Some(k) = own {
-                if legs[k].1 > foot.contact {
-                    refused[c.foot] = Some(format!(
-                        "{} follows it but its limb has a foot of its own, {}",
-                        self.name(c.tip),
-                        self.name(legs[k].2.ankle)
-                    ));
-                    continue;
-                }
-                replaced = Some(legs.remove(k).2.ankle);
-            }
-            for (k, other) in short.iter().enumerate() {
-                if other.limb == c.limb && !foot_done[k] {
-                    foot_done[k] = true;
-                    replaced = Some(other.ankle);
-                }
-            }
-            if let Some(r) = replaced {
-                let _ = write!(
-                    text,
-                    " (its own lowest joint {} only follows that foot)",
-                    self.name(r)
-                );
-            }
-            verdicts.retain(|v| v.limb != c.limb);
-            verdicts.push(Verdict {
-                limb: c.limb,
-                text,
-                blocking: false,
-            });
-            foot_done[c.foot] = true;
-            limb_taken[c.limb] = true;
-            legs.push((
-                foot.limb,
-                foot.contact,
-                Found {
-                    chain: self.strip_fixed_head(chain),
-                    chain_tip: c.tip,
-                    ankle: foot.ankle,
-                },
-            ));
+        let mut state = Pairing {
+            foot_done: vec![false; short.len()],
+            limb_taken: vec![false; roots.len()],
+            refused: vec![None; short.len()],
+        };
+        for c in &carriers {
+            self.take(c, roots, &short, legs, verdicts, &mut state);
         }
         for (i, foot) in short.iter().enumerate() {
-            if foot_done[i] {
+            if state.foot_done[i] {
                 continue;
             }
             verdicts.push(Verdict {
                 limb: foot.limb,
-                text: self.unpaired_reason(foot, nearest[i], refused[i].take(), limit),
+                text: self.unpaired_reason(foot, nearest[i], state.refused[i].take(), limit),
                 blocking: true,
             });
         }
         legs.sort_by_key(|(limb, _, _)| *limb);
+    }
+
+    /// Gives foot `c.foot` the chain of limb `c.limb` unless either is
+    /// taken already or the limb keeps a foot of its own that touches the
+    /// ground more often.
+    fn take(
+        &self,
+        c: &Carrier,
+        roots: &[JointIndex],
+        short: &[Foot],
+        legs: &mut Vec<(usize, f32, Found)>,
+        verdicts: &mut Vec<Verdict>,
+        state: &mut Pairing,
+    ) {
+        if state.foot_done[c.foot] || state.limb_taken[c.limb] {
+            return;
+        }
+        let foot = &short[c.foot];
+        let Some(mut chain) = self.model.skeleton.chain(roots[c.limb], c.tip) else {
+            return;
+        };
+        if c.by == Carried::End {
+            chain.push(foot.ankle);
+        }
+        let own = legs.iter().position(|(l, _, _)| *l == c.limb);
+        let mut text = format!(
+            "its chain carries the separate foot {}",
+            self.name(foot.ankle)
+        );
+        let mut replaced = None;
+        if let Some(k) = own {
+            if legs[k].1 > foot.contact {
+                state.refused[c.foot] = Some(format!(
+                    "{} follows it but its limb has a foot of its own, {}",
+                    self.name(c.tip),
+                    self.name(legs[k].2.ankle)
+                ));
+                return;
+            }
+            replaced = Some(legs.remove(k).2.ankle);
+        }
+        for (k, other) in short.iter().enumerate() {
+            if other.limb == c.limb && !state.foot_done[k] {
+                state.foot_done[k] = true;
+                replaced = Some(other.ankle);
+            }
+        }
+        if let Some(r) = replaced {
+            let _ = write!(
+                text,
+                " (its own lowest joint {} only follows that foot)",
+                self.name(r)
+            );
+        }
+        verdicts.retain(|v| v.limb != c.limb);
+        verdicts.push(Verdict {
+            limb: c.limb,
+            text,
+            blocking: false,
+        });
+        state.foot_done[c.foot] = true;
+        state.limb_taken[c.limb] = true;
+        legs.push((
+            foot.limb,
+            foot.contact,
+            Found {
+                chain: self.strip_fixed_head(chain),
+                chain_tip: c.tip,
+                ankle: foot.ankle,
+            },
+        ));
     }
 
     fn unpaired_reason(
