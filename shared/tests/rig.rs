@@ -1252,3 +1252,29 @@ fn row_words_on_the_hips_name_the_rows() {
     let got: Vec<(&str, &str)> = got.iter().map(|(a, b)| (a.as_str(), b.as_str())).collect();
     assert_eq!(got, want);
 }
+
+/// The built-in biped with a knee pole target (a helper node with no
+/// geometry, well in front of the knee) hanging from each thigh.
+fn biped_with_poles() -> Model {
+    let mut model = demo::build("biped", &Default::default()).unwrap().model;
+    let mut joints = model.skeleton.joints().to_vec();
+    for s in ["l", "r"] {
+        let thigh = model.skeleton.find(&format!("thigh_{s}")).unwrap();
+        joints.push(Joint {
+            name: format!("knee_pole_{s}"),
+            parent: Some(thigh),
+            rest: Transform::from_translation_rotation(Vec3::new(0.0, -0.45, 0.6), Quat::IDENTITY),
+        });
+    }
+    model.skeleton = Skeleton::new(joints).unwrap();
+    model
+}
+
+/// Helper nodes on the limb (pole targets) neither start nor end a leg.
+#[test]
+fn pole_targets_on_the_thighs_do_not_change_the_legs() {
+    let plain = detect(&demo::build("biped", &Default::default()).unwrap().model).unwrap();
+    let model = biped_with_poles();
+    let rig = detect(&model).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(rig, plain);
+}

@@ -20,10 +20,11 @@
 //!    as the floor.
 //! 3. **Body**: a joint *branches* when at least two of its children carry
 //!    sizeable subtrees (reaching at least [`SIZEABLE_BRANCH`] × `H` from
-//!    it; toes, fingers and mesh helper nodes are smaller). Branching
-//!    joints and their ancestors are the body; every other joint belongs
-//!    to the **limb** hanging from the body joint above it. A limb's root
-//!    is its hip (thigh, upper arm, coxa).
+//!    it; toes, fingers and mesh helper nodes are smaller; in a model with
+//!    geometry, a subtree that owns none, such as a pole target, does not
+//!    count). Branching joints and their ancestors are the body; every
+//!    other joint belongs to the **limb** hanging from the body joint
+//!    above it. A limb's root is its hip (thigh, upper arm, coxa).
 //! 4. **Contact**: a limb joint touches the ground in a sample when its
 //!    reach is within [`DetectOptions::contact_band`] × `H` of the ground
 //!    (geometry touches it), or [`DetectOptions::joint_band`] × `H` for a
@@ -609,7 +610,12 @@ impl<'a> Survey<'a> {
             .iter()
             .map(|m| Vec3::from(m.translation))
             .collect();
-        let body = body_joints(sk, &rest, SIZEABLE_BRANCH * motion.height);
+        let body = body_joints(
+            sk,
+            &rest,
+            SIZEABLE_BRANCH * motion.height,
+            &motion.own_count,
+        );
         // The floor is where the limbs end, not a root joint left at the
         // origin (Fox, RobotExpressive, the built-ins have one): with no
         // mesh the feet joints stand above it.
@@ -1179,8 +1185,13 @@ fn sole_tilt(verts: &[Vec3], along: Vec3) -> Option<Sole> {
 
 /// Joints that branch into at least two sizeable subtrees, and their
 /// ancestors (step 3 of the module docs).
-fn body_joints(sk: &crate::Skeleton, rest: &[Vec3], sizeable: f32) -> Vec<bool> {
+/// In a model with geometry only subtrees that own some count: a helper
+/// node (a knee's pole target, an IK control) is no limb however far it
+/// reaches.
+fn body_joints(sk: &crate::Skeleton, rest: &[Vec3], sizeable: f32, owns: &[u32]) -> Vec<bool> {
     let n = sk.len();
+    let below = geometry_below(sk, owns);
+    let any = below.iter().any(|&b| b);
     // extent[c]: how far c's subtree reaches from c's parent.
     let mut extent = vec![0.0f32; n];
     for d in 0..n {
@@ -1194,7 +1205,7 @@ fn body_joints(sk: &crate::Skeleton, rest: &[Vec3], sizeable: f32) -> Vec<bool> 
     let mut big_children = vec![0u32; n];
     for (c, j) in sk.joints().iter().enumerate() {
         if let Some(p) = j.parent {
-            if extent[c] >= sizeable {
+            if extent[c] >= sizeable && (!any || below[c]) {
                 big_children[p as usize] += 1;
             }
         }
@@ -1213,8 +1224,16 @@ fn body_joints(sk: &crate::Skeleton, rest: &[Vec3], sizeable: f32) -> Vec<bool> 
 /// Limb joints that may be feet: with geometry at or below them when the
 /// model has any geometry at all.
 fn eligible_feet(sk: &crate::Skeleton, body: &[bool], owns: &[u32]) -> Vec<bool> {
-    let mut below: Vec<bool> = owns.iter().map(|&c| c > 0).collect();
+    let below = geometry_below(sk, owns);
     let any = below.iter().any(|&b| b);
+    (0..sk.len())
+        .map(|j| !body[j] && (!any || below[j]))
+        .collect()
+}
+
+/// Whether each joint or one below it owns geometry.
+fn geometry_below(sk: &crate::Skeleton, owns: &[u32]) -> Vec<bool> {
+    let mut below: Vec<bool> = owns.iter().map(|&c| c > 0).collect();
     for j in (0..sk.len()).rev() {
         if below[j] {
             if let Some(p) = sk.parent(j as JointIndex) {
@@ -1222,9 +1241,7 @@ fn eligible_feet(sk: &crate::Skeleton, body: &[bool], owns: &[u32]) -> Vec<bool>
             }
         }
     }
-    (0..sk.len())
-        .map(|j| !body[j] && (!any || below[j]))
-        .collect()
+    below
 }
 
 /// Lowest common ancestor of two joints, `None` in different trees.
