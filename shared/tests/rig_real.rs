@@ -12,6 +12,7 @@
 mod common;
 
 use footfall::import::{self, bvh::BvhOptions};
+use footfall::rig::side_words::{self, SideWord};
 use footfall::rig::{detect::detect, RigFile};
 use footfall::{demo, model_space, Leg, Model, Rig, Wrap};
 use glam::{Affine3A, Vec3};
@@ -197,6 +198,32 @@ fn check(label: &str, model: &Model, rig: &Rig) {
         assert_eq!(leg.chain.first(), Some(&leg.hip), "{what}");
     }
     check_sides(label, rig, &mean);
+    check_words(label, model, rig);
+}
+
+/// A leg whose bones name one side only is named for that side.
+fn check_words(label: &str, model: &Model, rig: &Rig) {
+    for leg in &rig.legs {
+        let joints = leg.chain.iter().chain(std::iter::once(&leg.ankle));
+        let words: Vec<SideWord> = joints
+            .filter_map(|&j| side_words::side(&model.skeleton.joint(j).name))
+            .collect();
+        let Some(&first) = words.first() else {
+            continue;
+        };
+        if words.iter().all(|&w| w == first) {
+            let want = if first == SideWord::Left {
+                "left"
+            } else {
+                "right"
+            };
+            assert!(
+                leg.name.ends_with(want),
+                "{label}: {} has bones saying {want}",
+                leg.name
+            );
+        }
+    }
 }
 
 fn lowest_marker(m: &[Affine3A], leg: &Leg) -> f32 {

@@ -61,7 +61,7 @@ pub fn side(name: &str) -> Option<SideWord> {
     };
     for w in words(name) {
         match w.as_str() {
-            "left" | "l" | "lft" => note(SideWord::Left),
+            "left" | "l" | "lft" | "lt" => note(SideWord::Left),
             "right" | "r" | "rt" | "rgt" => note(SideWord::Right),
             _ => {}
         }
@@ -125,6 +125,9 @@ mod tests {
             ("FootL", Some(Left)),
             ("thigh_l", Some(Left)),
             ("Bip01 R Calf", Some(Right)),
+            ("Lt_Thigh", Some(Left)),
+            ("Rt_Thigh", Some(Right)),
+            ("Belt", None),
             ("lThigh", Some(Left)),
             ("左足", Some(Left)),
             ("LeftRightLeg", None),
