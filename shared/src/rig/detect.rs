@@ -53,18 +53,18 @@
 //!    the foot's joints (mean distance over the samples, at most
 //!    [`TRACK_DISTANCE`] × `H`), the leg being that chain with the foot as
 //!    ankle; else one whose last joint (a shin with no joint at its end)
-//!    the foot rides at a fixed place beyond, the leg being that
-//!    chain and then the foot (`detect/separate_feet.rs`). If that limb had a
-//!    foot of its own that touches the ground no more often, the separate
-//!    foot replaces it (the shin's tip was near the ground only because
-//!    the foot is); one that touches more often keeps its limb. Pole
-//!    targets and other helpers never touch the ground, so they are no
-//!    feet.
+//!    the foot rides at a fixed place beyond, the leg being that chain and
+//!    then the foot (`detect/separate_feet.rs`). If that limb had a foot
+//!    of its own that touches the ground no more often, the separate foot
+//!    replaces it (the shin's tip was near the ground only because the
+//!    foot is); one that touches more often keeps its limb. Pole targets
+//!    and other helpers never touch the ground, so they are no feet.
 //! 7. **Toe**: the ankle's child that moves relative to it and has foot
 //!    joints at or below it, reaching lowest on average; else the ankle.
 //!    Markers and foot size come from [`markers`] at the sample where the
 //!    foot stands flat on the floor: touching it, with its sole most level
-//!    (without a mesh: where its joints are collectively lowest).
+//!    (without a mesh: a clip sample where it touches, pitched most nearly
+//!    as at rest).
 //! 8. **Names**: sides come from the bones' own side words (`Left`,
 //!    `.L`, `_r`, …, see [`side_words`](super::side_words)) when every leg
 //!    has them and they split evenly, else from geometry in the facing
