@@ -206,6 +206,46 @@ fn textures_agree(packed: &str, a: &Model, b: &Model) {
     }
 }
 
+/// The compressed files find the legs their originals find: the same
+/// joints, names, and feet within a millimetre-scale quantisation step.
+#[test]
+fn compressed_files_have_their_originals_legs() {
+    use footfall::rig::detect::detect;
+    for (packed, plain) in PAIRS {
+        let (a, b) = (load(packed), load(plain));
+        let (ra, rb) = (detect(&a).unwrap(), detect(&b).unwrap());
+        assert_eq!(ra.legs.len(), rb.legs.len(), "{packed}");
+        for (la, lb) in ra.legs.iter().zip(&rb.legs) {
+            assert_eq!(
+                (&la.name, &la.chain, la.ankle, la.toe),
+                (&lb.name, &lb.chain, lb.ankle, lb.toe),
+                "{packed}"
+            );
+            let gap = (la.foot_length - lb.foot_length).abs() / lb.foot_length;
+            assert!(
+                gap < 0.01,
+                "{packed} {}: foot {} vs {}",
+                la.name,
+                la.foot_length,
+                lb.foot_length
+            );
+        }
+        let foot = rb.legs[0].foot_length;
+        let floor = (ra.ground_height - rb.ground_height).abs();
+        assert!(
+            floor < 0.01 * foot,
+            "{packed}: ground {} vs {}",
+            ra.ground_height,
+            rb.ground_height
+        );
+    }
+    // The Draco character floats: its limbs never reach a floor, and
+    // detection says so rather than inventing legs.
+    let pete = load("KayKit_PrototypePete_FloatingCharacter.draco.glb");
+    let err = detect(&pete).unwrap_err().to_string();
+    assert!(err.contains("leg"), "{err}");
+}
+
 /// The Draco file has no plain original beside it: its decoded meshes must
 /// hold what the file's accessors declare, consistently.
 #[test]
