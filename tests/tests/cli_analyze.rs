@@ -141,3 +141,76 @@ fn real_files_analyse() {
     let text = footfall_ok(&["analyze", data_path("Fox.glb").to_str().unwrap()]);
     assert!(text.contains("liftoff") && text.contains("Walk"), "{text}");
 }
+
+/// A take (stand, walk, run, stop in one clip, with root motion) made from
+/// the built-in biped: `analyze` lists the loops found in it as cycles
+/// named after the take and its time range, and `--extract` writes them,
+/// with the standing stretch, as a model of their own.
+#[test]
+fn takes_are_cut_into_cycles_and_extracted() {
+    use footfall::demo::{self, DemoOptions};
+    let dir = scratch_dir("analyze-take");
+    let options = DemoOptions {
+        root_motion: true,
+        fps: 60.0,
+        ..Default::default()
+    };
+    let d = demo::build("biped", &options).unwrap();
+    let parts = [("idle", 2.0), ("walk", 5.0), ("run", 5.0), ("idle", 2.0)];
+    let take = demo::take::take(&d.model, "session", &parts).unwrap();
+    let model = footfall::Model {
+        clips: vec![take],
+        ..d.model.clone()
+    };
+    let path = dir.join("take.glb");
+    std::fs::write(&path, footfall::export::to_glb(&model).unwrap()).unwrap();
+    let out = dir.join("extracted.glb");
+    let v = analyze_json(&[path.to_str().unwrap(), "--extract", out.to_str().unwrap()]);
+    assert_contract(&v);
+    let cycles: Vec<&Value> = v["clips"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|c| c["kind"] == "cycle")
+        .collect();
+    for c in &cycles {
+        assert!(
+            c["name"].as_str().unwrap().starts_with("session "),
+            "{}",
+            c["name"]
+        );
+    }
+    let truth = |g: &str| d.gaits.iter().find(|t| t.clip == g).unwrap().speed_mps as f64;
+    for g in ["walk", "run"] {
+        let near = cycles
+            .iter()
+            .any(|c| (c["native_speed_mps"].as_f64().unwrap() - truth(g)).abs() < 0.05 * truth(g));
+        assert!(near, "no cycle at the {g}'s speed: {cycles:?}");
+    }
+    let extracted = footfall::import::gltf::import_slice(&std::fs::read(&out).unwrap()).unwrap();
+    let names: Vec<&str> = extracted.clips.iter().map(|c| c.name.as_str()).collect();
+    assert!(
+        names.len() >= 3 && names.iter().all(|n| n.starts_with("session ")),
+        "{names:?}"
+    );
+    // The extracted model analyses to the same cycles.
+    let again = analyze_json(&[out.to_str().unwrap()]);
+    let kinds = |v: &Value| {
+        v["clips"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|c| c["kind"] == "cycle")
+            .count()
+    };
+    assert_eq!(kinds(&again), cycles.len());
+    // Without takes there is nothing to extract, said in one line.
+    let o = footfall(&[
+        "analyze",
+        "biped",
+        "--extract",
+        dir.join("none.glb").to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("nothing to extract"));
+}

@@ -1,5 +1,5 @@
 //! `footfall analyze FILE [--json] [--rig RIG.json] [--write-rig OUT.json]
-//! [--svg DIR] [--clip NAME]...`
+//! [--svg DIR] [--clip NAME]... [--extract OUT.glb]`
 
 use crate::load;
 use anyhow::{bail, Context};
@@ -28,6 +28,10 @@ pub struct Args {
     /// Analyse only these clips (repeatable).
     #[arg(long = "clip", value_name = "NAME")]
     pub clips: Vec<String>,
+    /// Write the loops and standing stretches found in the file's takes
+    /// (long clips that do not loop) as a model with those clips.
+    #[arg(long, value_name = "OUT.glb")]
+    pub extract: Option<PathBuf>,
     /// Scale applied to BVH offsets and positions.
     #[arg(long, default_value_t = 1.0)]
     pub bvh_scale: f32,
@@ -69,11 +73,20 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 .with_context(|| format!("analysing clip '{}'", c.name))
         })
         .collect::<anyhow::Result<Vec<_>>>()?;
-    // The standing pose a model without one gets (as every set-up does).
+    // What every set-up adds: the loops cut out of takes, and the standing
+    // pose a model without one gets.
     if args.clips.is_empty() {
+        let cut =
+            analysis::takes(&model, &rig, &analyses, &options).context("reading the takes")?;
+        if let Some(out) = &args.extract {
+            extract(&model, &cut, out)?;
+        }
+        analyses.extend(cut.into_iter().map(|(_, a)| a));
         let derived = analysis::standing::derive(&model, &rig, &analyses, &options)
             .context("deriving a standing pose")?;
         analyses.extend(derived.map(|(_, a)| a));
+    } else if args.extract.is_some() {
+        bail!("--extract reads every clip's takes: leave out --clip");
     }
     if let Some(dir) = &args.svg {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
@@ -112,6 +125,31 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             println!("{}", c.to_text());
         }
     }
+    Ok(())
+}
+
+/// The clips cut out of takes that loop or stand, as a model of their own.
+fn extract(
+    model: &footfall::Model,
+    cut: &[(footfall::Clip, analysis::ClipAnalysis)],
+    out: &std::path::Path,
+) -> anyhow::Result<()> {
+    use footfall::analysis::ClipKind;
+    let clips: Vec<footfall::Clip> = cut
+        .iter()
+        .filter(|(_, a)| a.kind != ClipKind::Other)
+        .map(|(c, _)| c.clone())
+        .collect();
+    if clips.is_empty() {
+        bail!("no loop or standing stretch found in the file's takes: nothing to extract");
+    }
+    let extracted = footfall::Model {
+        clips,
+        ..model.clone()
+    };
+    let glb = footfall::export::to_glb(&extracted).context("writing the extracted clips")?;
+    std::fs::write(out, glb).with_context(|| format!("writing {}", out.display()))?;
+    eprintln!("wrote {} ({} clips)", out.display(), extracted.clips.len());
     Ok(())
 }
 

@@ -25,6 +25,7 @@ pub mod seam;
 pub mod stance;
 pub mod standing;
 pub mod surge;
+pub mod take;
 
 use crate::{Clip, Error, Model, Rig};
 use glam::Vec3;
@@ -188,20 +189,54 @@ pub fn analyse(
     Ok(classify::analyse_samples(clip, rig, &samples, options))
 }
 
-/// Analyses every clip of a model and, when none is a grounded pose,
-/// derives a standing pose from its cycles ([`standing`]), which joins the
-/// model's clips (last) with its analysis: what every set-up path uses.
+/// Analyses every clip of a model, cuts the loops and standing stretches
+/// out of its takes ([`take`]), and, when none is a grounded pose,
+/// derives a standing pose from its cycles ([`standing`]); what is cut or
+/// derived joins the model's clips (after its own) with its analysis.
+/// What every set-up path uses.
 pub fn analyse_model(
     model: &mut Model,
     rig: &Rig,
     options: &AnalysisOptions,
 ) -> Result<Vec<ClipAnalysis>, Error> {
     let mut analyses = analyse_all(model, rig, options)?;
+    for (clip, analysis) in takes(model, rig, &analyses, options)? {
+        model.clips.push(clip);
+        analyses.push(analysis);
+    }
     if let Some((clip, analysis)) = standing::derive(model, rig, &analyses, options)? {
         model.clips.push(clip);
         analyses.push(analysis);
     }
     Ok(analyses)
+}
+
+/// The clips cut out of every take among the model's clips (a long clip
+/// that does not loop), each with its analysis.
+pub fn takes(
+    model: &Model,
+    rig: &Rig,
+    analyses: &[ClipAnalysis],
+    options: &AnalysisOptions,
+) -> Result<Vec<(Clip, ClipAnalysis)>, Error> {
+    let mut out = Vec::new();
+    for (clip, a) in model.clips.iter().zip(analyses) {
+        if a.kind != ClipKind::Other || !take::is_take(clip) {
+            continue;
+        }
+        for seg in take::find(model, clip, rig) {
+            let cut = take::cut(clip, &seg, model)?;
+            let mut analysis = analyse(model, &cut, rig, options)?;
+            if analysis.kind == ClipKind::Cycle {
+                if let Some(why) = take::disagreement(&seg, analysis.native_speed_mps) {
+                    analysis.kind = ClipKind::Other;
+                    analysis.reason = Some(why);
+                }
+            }
+            out.push((cut, analysis));
+        }
+    }
+    Ok(out)
 }
 
 /// Analyses every clip of a model.

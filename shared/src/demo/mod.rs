@@ -30,6 +30,7 @@ mod noise;
 mod quadruped;
 mod rig;
 mod solve;
+pub mod take;
 
 use crate::{Error, Model};
 use glam::Vec3;
