@@ -100,7 +100,10 @@ pub fn sample(
         }
         v
     };
-    let leg_length = leg_length(rig, &points(0.0));
+    let leg_length = {
+        let at_start = points(0.0);
+        rig.mean_leg_length(|j| at_start[j as usize])
+    };
     let seam = seam::find(model, clip, body, leg_length);
     let duration = seam.span.period_s;
     let n = sample_count(duration, options);
@@ -164,21 +167,6 @@ pub fn sample(
         leg_length,
         samples_per_key: seam::key_spacing(clip) / duration.max(1e-6) * n as f32,
     })
-}
-
-/// Mean length of the legs along their chains in the pose whose joint
-/// positions are `joints`.
-fn leg_length(rig: &Rig, joints: &[Vec3]) -> f32 {
-    rig.legs
-        .iter()
-        .map(|l| {
-            l.chain
-                .windows(2)
-                .map(|w| joints[w[0] as usize].distance(joints[w[1] as usize]))
-                .sum::<f32>()
-        })
-        .sum::<f32>()
-        / rig.legs.len().max(1) as f32
 }
 
 /// Largest distance of any point from its joint's mean: `all` holds

@@ -180,17 +180,7 @@ impl Frames {
             crate::pose::model_space(sk, pose.locals(), &mut world);
             let at = |j: u16| Vec3::from(world[j as usize].translation);
             if i == 0 {
-                leg = rig
-                    .legs
-                    .iter()
-                    .map(|l| {
-                        l.chain
-                            .windows(2)
-                            .map(|w| at(w[0]).distance(at(w[1])))
-                            .sum::<f32>()
-                    })
-                    .sum::<f32>()
-                    / rig.legs.len().max(1) as f32;
+                leg = rig.mean_leg_length(at);
             }
             let hips =
                 rig.legs.iter().map(|l| at(l.hip)).sum::<Vec3>() / rig.legs.len().max(1) as f32;

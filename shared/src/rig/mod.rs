@@ -66,3 +66,21 @@ pub struct Rig {
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub groups: Vec<crate::blend::GroupSpec>,
 }
+
+impl Rig {
+    /// Mean length of the legs along their chains, with each joint where
+    /// `at` puts it (a pose's model space): the character's size.
+    pub fn mean_leg_length(&self, at: impl Fn(JointIndex) -> Vec3) -> f32 {
+        let total: f32 = self
+            .legs
+            .iter()
+            .map(|l| {
+                l.chain
+                    .windows(2)
+                    .map(|w| at(w[0]).distance(at(w[1])))
+                    .sum::<f32>()
+            })
+            .sum();
+        total / self.legs.len().max(1) as f32
+    }
+}

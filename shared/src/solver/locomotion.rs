@@ -183,18 +183,7 @@ fn rest_leg_length(model: &Model, rig: &Rig) -> f32 {
     let sk = &model.skeleton;
     let mut ms = crate::ModelSpace::new(sk);
     ms.compute(sk, &sk.rest_pose());
-    let p = |j: u16| glam::Vec3::from(ms.get(j as usize).translation);
-    let total: f32 = rig
-        .legs
-        .iter()
-        .map(|l| {
-            l.chain
-                .windows(2)
-                .map(|w| p(w[0]).distance(p(w[1])))
-                .sum::<f32>()
-        })
-        .sum();
-    total / rig.legs.len().max(1) as f32
+    rig.mean_leg_length(|j| glam::Vec3::from(ms.get(j as usize).translation))
 }
 
 /// Per leg, the ankle's place along the heel → toe tip line in the rest
