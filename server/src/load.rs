@@ -5,15 +5,25 @@ use anyhow::{bail, Context};
 use footfall::{
     demo, import,
     rig::{detect::detect, RigFile},
+    units::{self, Units},
     Model, Rig,
 };
 use std::path::Path;
 
-pub fn model(spec: &str, bvh_scale: f32) -> anyhow::Result<Model> {
+pub fn model(spec: &str, bvh_scale: Option<f32>) -> anyhow::Result<Model> {
+    Ok(model_with_units(spec, bvh_scale)?.0)
+}
+
+/// The model and, for BVH (which the importer scales to metres), the unit
+/// it was read in; `bvh_scale` (`--bvh-scale`) overrides detection.
+pub fn model_with_units(
+    spec: &str,
+    bvh_scale: Option<f32>,
+) -> anyhow::Result<(Model, Option<Units>)> {
     let path = Path::new(spec);
     if !path.exists() {
         if demo::NAMES.contains(&spec) {
-            return Ok(demo::build(spec, &Default::default())?.model);
+            return Ok((demo::build(spec, &Default::default())?.model, None));
         }
         bail!(
             "'{spec}' is neither a file nor a built-in character ({})",
@@ -28,15 +38,13 @@ pub fn model(spec: &str, bvh_scale: f32) -> anyhow::Result<Model> {
         .unwrap_or_default();
     let model = match ext.as_str() {
         "bvh" => {
-            let options = import::bvh::BvhOptions {
-                scale: bvh_scale,
-                clip_name: path
-                    .file_stem()
-                    .and_then(|s| s.to_str())
-                    .unwrap_or("motion")
-                    .to_owned(),
-            };
-            import::bvh::import(&bytes, &options)
+            let clip_name = path
+                .file_stem()
+                .and_then(|s| s.to_str())
+                .unwrap_or("motion");
+            let (model, units) = units::import_bvh(&bytes, clip_name, bvh_scale)
+                .with_context(|| format!("importing {}", path.display()))?;
+            return Ok((model, Some(units)));
         }
         "glb" | "gltf" => {
             let dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
@@ -56,7 +64,19 @@ pub fn model(spec: &str, bvh_scale: f32) -> anyhow::Result<Model> {
         }
         other => bail!("unknown file type '.{other}': expected .glb, .gltf or .bvh"),
     };
-    model.with_context(|| format!("importing {}", path.display()))
+    Ok((
+        model.with_context(|| format!("importing {}", path.display()))?,
+        None,
+    ))
+}
+
+/// The unit a model's lengths are in: what the BVH import found, or the
+/// glTF rule on the legs `rig` found.
+pub fn units(model: &Model, rig: &Rig, bvh: Option<Units>) -> anyhow::Result<Units> {
+    match bvh {
+        Some(u) => Ok(u),
+        None => units::for_gltf(model, rig).context("measuring the legs for the units"),
+    }
 }
 
 /// The legs of `model`: from a rig file when given, detected otherwise.

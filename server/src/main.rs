@@ -29,9 +29,10 @@ enum Command {
         /// Print JSON instead of text.
         #[arg(long)]
         json: bool,
-        /// Scale applied to BVH offsets and positions (BVH is often in centimetres: 0.01).
-        #[arg(long, default_value_t = 1.0)]
-        bvh_scale: f32,
+        /// Metres per BVH unit (0.01 for centimetres).
+        /// Detected from the legs' size when not given.
+        #[arg(long)]
+        bvh_scale: Option<f32>,
     },
     /// Analyse every walk/run cycle of a model: legs, key times, native speed (SPEC §2).
     Analyze(commands::analyze::Args),

@@ -47,6 +47,7 @@ pub mod solver;
 pub mod step_path;
 pub mod terrain;
 mod transform;
+pub mod units;
 pub mod wire;
 pub mod world;
 

@@ -16,7 +16,9 @@ fn truth_rig(d: &Demo) -> Rig {
 
 /// Every number a user can see is finite.
 fn assert_finite(a: &ClipAnalysis, rig: &Rig, d: &Demo) {
-    let json = serde_json::to_value(Report::new(&d.model, rig, std::slice::from_ref(a))).unwrap();
+    let units = footfall::units::for_gltf(&d.model, rig).unwrap();
+    let report = Report::new(&d.model, rig, std::slice::from_ref(a), &units).unwrap();
+    let json = serde_json::to_value(report).unwrap();
     fn walk(v: &serde_json::Value, path: &str) {
         match v {
             serde_json::Value::Null => panic!("null (NaN?) at {path}"),

@@ -81,7 +81,7 @@ fn a_roll_with_root_motion_is_other_with_its_travel_reported() {
         .clip("Roll_RM")
         .expect("the library's root-motion roll");
     let a = footfall::analysis::analyse(&model, roll, &rig, &Default::default()).unwrap();
-    let report = footfall::analysis::report::ClipReport::new(&a, &rig);
+    let report = footfall::analysis::report::ClipReport::new(&a, &rig, 1.0);
     println!(
         "Roll_RM: {:?} ({:?}), travel {:?} m",
         a.kind, a.reason, report.root_motion_m

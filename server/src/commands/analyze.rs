@@ -28,14 +28,15 @@ pub struct Args {
     /// Analyse only these clips (repeatable).
     #[arg(long = "clip", value_name = "NAME")]
     pub clips: Vec<String>,
-    /// Scale applied to BVH offsets and positions.
-    #[arg(long, default_value_t = 1.0)]
-    pub bvh_scale: f32,
+    /// Metres per BVH unit; detected from the legs' size when not given.
+    #[arg(long)]
+    pub bvh_scale: Option<f32>,
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let model = load::model(&args.model, args.bvh_scale)?;
+    let (model, bvh_units) = load::model_with_units(&args.model, args.bvh_scale)?;
     let rig = load::rig(&model, args.rig.as_deref())?;
+    let units = load::units(&model, &rig, bvh_units)?;
     if let Some(out) = &args.write_rig {
         let file = RigFile::from_rig(&rig, &model.skeleton);
         std::fs::write(out, file.to_json_pretty())
@@ -83,21 +84,26 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 .with_context(|| format!("writing {}", path.display()))?;
         }
     }
-    let report = Report::new(&model, &rig, &analyses);
+    let report = Report::new(&model, &rig, &analyses, &units)?;
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
         for w in &report.warnings {
             eprintln!("warning: {w}");
         }
+        println!(
+            "units: {} m per unit ({})",
+            report.units.factor, report.units.reason
+        );
         println!("legs:");
         for l in &report.legs {
             println!(
-                "  {:<12} hip {:<20} ankle {:<20} toe {:<20} foot {:.3} × {:.3} m{}",
+                "  {:<12} hip {:<20} ankle {:<20} toe {:<20} leg {:.3} m, foot {:.3} × {:.3} m{}",
                 l.name,
                 l.hip,
                 l.ankle,
                 l.toe,
+                l.leg_length_m,
                 l.foot_length_m,
                 l.foot_width_m,
                 if l.separate_foot {

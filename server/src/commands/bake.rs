@@ -29,9 +29,9 @@ pub struct Args {
     /// Where to write the GLB.
     #[arg(long, value_name = "OUT.glb")]
     pub out: PathBuf,
-    /// Scale applied to BVH offsets and positions.
-    #[arg(long, default_value_t = 1.0)]
-    pub bvh_scale: f32,
+    /// Metres per BVH unit; detected from the legs' size when not given.
+    #[arg(long)]
+    pub bvh_scale: Option<f32>,
 }
 
 pub fn run(args: Args) -> anyhow::Result<()> {

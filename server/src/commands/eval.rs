@@ -34,9 +34,9 @@ pub struct Args {
     /// Add rows for the raw clips without the solver (`"solver": "none"`).
     #[arg(long)]
     pub baseline: bool,
-    /// Scale applied to BVH offsets and positions.
-    #[arg(long, default_value_t = 1.0)]
-    pub bvh_scale: f32,
+    /// Metres per BVH unit; detected from the legs' size when not given.
+    #[arg(long)]
+    pub bvh_scale: Option<f32>,
 }
 
 #[derive(Serialize)]

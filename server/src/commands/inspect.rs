@@ -3,7 +3,7 @@
 use crate::load;
 use footfall::inspect::Summary;
 
-pub fn run(model: &str, json: bool, bvh_scale: f32) -> anyhow::Result<()> {
+pub fn run(model: &str, json: bool, bvh_scale: Option<f32>) -> anyhow::Result<()> {
     let m = load::model(model, bvh_scale)?;
     let summary = Summary::of(&m);
     if json {

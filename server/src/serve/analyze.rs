@@ -194,5 +194,6 @@ fn run(bytes: &[u8], rig_json: Option<&str>) -> Result<Report, ApiError> {
             ),
         ));
     }
-    Ok(Report::new(&model, &rig, &analyses))
+    let units = footfall::units::for_gltf(&model, &rig)?;
+    Ok(Report::new(&model, &rig, &analyses, &units)?)
 }

@@ -2,11 +2,14 @@
 //! what the server's analysis endpoint answers (one shape for both).
 
 use super::{ClipAnalysis, ClipKind};
-use crate::{Model, Rig};
+use crate::{units::Units, Error, Model, Rig};
 use serde::{Deserialize, Serialize};
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Report {
+    /// The file's length unit: every `_m`/`_mps` figure below is in
+    /// metres after its factor; `native_speed_file_units` is as written.
+    pub units: Units,
     pub legs: Vec<LegReport>,
     /// Floor height of the clips (SPEC §0), metres.
     pub ground_height_m: f32,
@@ -27,6 +30,8 @@ pub struct LegReport {
     pub chain_tip: String,
     pub chain: Vec<String>,
     pub separate_foot: bool,
+    /// Along the chain at rest, hip to ankle.
+    pub leg_length_m: f32,
     pub foot_length_m: f32,
     pub foot_width_m: f32,
 }
@@ -41,6 +46,8 @@ pub struct ClipReport {
     pub duration_s: f32,
     pub cycle_distance_m: f32,
     pub native_speed_mps: f32,
+    /// The native speed in the file's own units per second.
+    pub native_speed_file_units: f32,
     pub cycle_direction: [f32; 3],
     /// Root displacement per loop that was removed (zero when in place).
     pub root_motion_m: [f32; 3],
@@ -69,47 +76,65 @@ pub struct LegTimes {
     pub land_time: f32,
     pub postlift_time: f32,
     pub preland_time: f32,
+    /// Metres, character space.
     pub stance_position: [f32; 3],
     pub cycle_distance_m: f32,
 }
 
 impl Report {
-    pub fn new(model: &Model, rig: &Rig, clips: &[ClipAnalysis]) -> Self {
+    /// The report of `clips`, with every length converted to metres by
+    /// `units` (the analyses themselves stay in the model's units).
+    pub fn new(
+        model: &Model,
+        rig: &Rig,
+        clips: &[ClipAnalysis],
+        units: &Units,
+    ) -> Result<Self, Error> {
+        let k = units.to_metres();
         let name = |j: u16| model.skeleton.joint(j).name.clone();
-        Self {
-            legs: rig
-                .legs
-                .iter()
-                .map(|l| LegReport {
-                    name: l.name.clone(),
-                    hip: name(l.hip),
-                    ankle: name(l.ankle),
-                    toe: name(l.toe),
-                    chain_tip: name(l.chain_tip),
-                    chain: l.chain.iter().map(|&j| name(j)).collect(),
-                    separate_foot: l.separate_foot(),
-                    foot_length_m: l.foot_length,
-                    foot_width_m: l.foot_width,
-                })
-                .collect(),
-            ground_height_m: rig.ground_height,
-            clips: clips.iter().map(|a| ClipReport::new(a, rig)).collect(),
-            warnings: model.warnings.clone(),
+        let mut legs = Vec::with_capacity(rig.legs.len());
+        for l in &rig.legs {
+            let one = Rig {
+                legs: vec![l.clone()],
+                ground_height: rig.ground_height,
+                groups: Vec::new(),
+            };
+            legs.push(LegReport {
+                name: l.name.clone(),
+                hip: name(l.hip),
+                ankle: name(l.ankle),
+                toe: name(l.toe),
+                chain_tip: name(l.chain_tip),
+                chain: l.chain.iter().map(|&j| name(j)).collect(),
+                separate_foot: l.separate_foot(),
+                leg_length_m: crate::units::leg_length(model, &one)? * k,
+                foot_length_m: l.foot_length * k,
+                foot_width_m: l.foot_width * k,
+            });
         }
+        Ok(Self {
+            units: units.clone(),
+            legs,
+            ground_height_m: rig.ground_height * k,
+            clips: clips.iter().map(|a| ClipReport::new(a, rig, k)).collect(),
+            warnings: model.warnings.clone(),
+        })
     }
 }
 
 impl ClipReport {
-    pub fn new(a: &ClipAnalysis, rig: &Rig) -> Self {
+    /// `k`: metres per model unit.
+    pub fn new(a: &ClipAnalysis, rig: &Rig, k: f32) -> Self {
         Self {
             name: a.name.clone(),
             kind: a.kind,
             reason: a.reason.clone(),
             duration_s: a.duration_s,
-            cycle_distance_m: a.cycle_distance_m,
-            native_speed_mps: a.native_speed_mps,
+            cycle_distance_m: a.cycle_distance_m * k,
+            native_speed_mps: a.native_speed_mps * k,
+            native_speed_file_units: a.native_speed_mps,
             cycle_direction: a.cycle_direction.to_array(),
-            root_motion_m: a.root_motion.to_array(),
+            root_motion_m: (a.root_motion * k).to_array(),
             samples: a.samples,
             seam: a.seam,
             derived: a.derived.clone(),
@@ -126,8 +151,8 @@ impl ClipReport {
                     land_time: l.land_time,
                     postlift_time: l.postlift_time,
                     preland_time: l.preland_time,
-                    stance_position: l.stance_position.to_array(),
-                    cycle_distance_m: l.cycle_distance,
+                    stance_position: (l.stance_position * k).to_array(),
+                    cycle_distance_m: l.cycle_distance * k,
                 })
                 .collect(),
         }
@@ -209,6 +234,7 @@ mod tests {
             duration_s: 1.0,
             cycle_distance_m: 1.4,
             native_speed_mps: 1.4,
+            native_speed_file_units: 1.4,
             cycle_direction: [0.0, 0.0, 1.0],
             root_motion_m: [0.0; 3],
             samples: 200,
