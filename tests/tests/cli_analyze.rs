@@ -22,7 +22,10 @@ fn clip<'a>(v: &'a Value, name: &str) -> &'a Value {
 
 /// The fields the issue fixes, with their types.
 fn assert_contract(v: &Value) {
+    assert!(v["units"]["factor"].as_f64().unwrap() > 0.0, "units.factor");
+    assert!(v["units"]["reason"].is_string(), "units.reason");
     for l in v["legs"].as_array().expect("legs") {
+        assert!(l["leg_length_m"].as_f64().unwrap() > 0.0);
         for k in ["name", "hip", "ankle", "toe"] {
             assert!(l[k].is_string(), "leg.{k}");
         }
@@ -31,7 +34,12 @@ fn assert_contract(v: &Value) {
     }
     for c in v["clips"].as_array().expect("clips") {
         assert!(["cycle", "grounded", "other"].contains(&c["kind"].as_str().unwrap()));
-        for k in ["duration_s", "cycle_distance_m", "native_speed_mps"] {
+        for k in [
+            "duration_s",
+            "cycle_distance_m",
+            "native_speed_mps",
+            "native_speed_file_units",
+        ] {
             assert!(c[k].as_f64().is_some(), "clip.{k}");
         }
         assert_eq!(c["cycle_direction"].as_array().unwrap().len(), 3);
@@ -140,4 +148,36 @@ fn real_files_analyse() {
     }
     let text = footfall_ok(&["analyze", data_path("Fox.glb").to_str().unwrap()]);
     assert!(text.contains("liftoff") && text.contains("Walk"), "{text}");
+}
+
+/// CMU mocap is read in CMU units unless `--bvh-scale` says otherwise; a
+/// glTF modelled in centimetres reports metres per second.
+#[test]
+fn units_are_found_and_a_given_bvh_scale_overrides() {
+    let bvh = data_path("cmu_131_02_start_walk_stop.bvh");
+    let bvh = bvh.to_str().unwrap();
+    let auto = analyze_json(&[bvh]);
+    assert_contract(&auto);
+    let factor = auto["units"]["factor"].as_f64().unwrap();
+    assert!((factor - 0.0254 / 0.45).abs() < 1e-6, "{}", auto["units"]);
+    assert!(auto["units"]["reason"].as_str().unwrap().contains("CMU"));
+    let leg = |v: &Value| v["legs"][0]["leg_length_m"].as_f64().unwrap();
+    assert!((0.75..1.0).contains(&leg(&auto)), "{}", leg(&auto));
+
+    let given = analyze_json(&[bvh, "--bvh-scale", "0.01"]);
+    assert_eq!(given["units"]["factor"].as_f64().unwrap(), 0.01);
+    let reason = given["units"]["reason"].as_str().unwrap();
+    assert!(reason.contains("given by --bvh-scale"), "{reason}");
+    let ratio = leg(&given) / leg(&auto);
+    assert!((ratio - 0.01 / factor).abs() < 1e-3, "{ratio}");
+    let text = footfall_ok(&["analyze", bvh]);
+    assert!(text.contains("units: ") && text.contains("CMU"), "{text}");
+
+    let fox = analyze_json(&[data_path("Fox.glb").to_str().unwrap()]);
+    assert_eq!(fox["units"]["factor"].as_f64().unwrap() as f32, 0.01);
+    let walk = clip(&fox, "Walk");
+    let mps = walk["native_speed_mps"].as_f64().unwrap();
+    let file = walk["native_speed_file_units"].as_f64().unwrap();
+    assert!((0.8..2.0).contains(&mps), "{mps}");
+    assert!((file * 0.01 / mps - 1.0).abs() < 1e-4, "{file} vs {mps}");
 }
