@@ -92,7 +92,11 @@ pub fn leg_length(model: &Model, rig: &Rig) -> Result<f32, Error> {
 /// [`TARGET_LEG_M`] (by ratio, so a unit too big and one too small are
 /// judged alike); the nearest of those in the plausible range when any is.
 pub fn for_bvh(model: &Model, rig: &Rig) -> Result<Units, Error> {
-    let legs = leg_length(model, rig)?;
+    Ok(bvh_unit(leg_length(model, rig)?))
+}
+
+/// The BVH rule of [`for_bvh`] on a measured leg length in file units.
+pub fn bvh_unit(legs: f32) -> Units {
     let miss = |f: f32| (legs * f / TARGET_LEG_M).ln().abs();
     let plausible = |f: f32| in_range(legs * f);
     let key = |f: f32| (!plausible(f), miss(f));
@@ -111,14 +115,14 @@ pub fn for_bvh(model: &Model, rig: &Rig) -> Result<Units, Error> {
     } else {
         " (no common unit makes them plausible; the nearest)"
     };
-    Ok(Units {
+    Units {
         factor,
         reason: format!(
             "legs {legs:.3} units long: {name}, legs {:.2} m{caveat}",
             legs * factor
         ),
         applied: true,
-    })
+    }
 }
 
 /// glTF (and the built-ins): metres, as the format says, unless the legs
@@ -126,7 +130,11 @@ pub fn for_bvh(model: &Model, rig: &Rig) -> Result<Units, Error> {
 /// file modelled in centimetres and exported unscaled). A scaled armature
 /// node is part of model space already, so it needs no factor.
 pub fn for_gltf(model: &Model, rig: &Rig) -> Result<Units, Error> {
-    let legs = leg_length(model, rig)?;
+    Ok(gltf_unit(leg_length(model, rig)?))
+}
+
+/// The glTF rule of [`for_gltf`] on a measured leg length in file units.
+pub fn gltf_unit(legs: f32) -> Units {
     let (factor, reason) = if legs > PLAUSIBLE_LEG_M.1 && in_range(legs * 0.01) {
         (
             0.01,
@@ -135,14 +143,21 @@ pub fn for_gltf(model: &Model, rig: &Rig) -> Result<Units, Error> {
                 legs * 0.01
             ),
         )
-    } else {
+    } else if in_range(legs) {
         (1.0, format!("legs {legs:.3} m long: metres, as glTF says"))
+    } else {
+        (
+            1.0,
+            format!(
+                "legs {legs:.3} m long, implausible, but no unit fixes it: metres, as glTF says"
+            ),
+        )
     };
-    Ok(Units {
+    Units {
         factor,
         reason,
         applied: false,
-    })
+    }
 }
 
 fn in_range(m: f32) -> bool {
@@ -182,4 +197,50 @@ pub fn import_bvh(
     }
     let model = crate::import::bvh::import(text, &options(units.factor))?;
     Ok((model, units))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bvh_legs_pick_the_unit_nearest_a_typical_leg() {
+        let cmu = 0.0254 / 0.45;
+        for (legs, factor) in [
+            (0.9, 1.0),
+            (90.0, 0.01),
+            (35.0, 0.0254),
+            (16.0, cmu),
+            (900.0, 0.001),
+        ] {
+            let u = bvh_unit(legs);
+            assert_eq!(u.factor, factor, "{legs}: {}", u.reason);
+            assert!(u.applied && !u.reason.contains("nearest"), "{legs}");
+        }
+        // No unit makes a leg of a million units plausible: the nearest
+        // one is taken and the reason says so.
+        let u = bvh_unit(1e6);
+        assert_eq!(u.factor, 0.001);
+        assert!(u.reason.contains("no common unit"), "{}", u.reason);
+    }
+
+    #[test]
+    fn gltf_is_metres_unless_centimetres_make_it_plausible() {
+        for (legs, factor) in [
+            (0.3, 1.0),
+            (4.9, 1.0),
+            (10.0, 1.0),
+            (47.5, 0.01),
+            (900.0, 0.01),
+        ] {
+            let u = gltf_unit(legs);
+            assert_eq!(u.factor, factor, "{legs}: {}", u.reason);
+            assert!(!u.applied);
+            assert_eq!(u.to_metres(), factor);
+        }
+        // Too long even in centimetres: left as the file says.
+        let u = gltf_unit(5000.0);
+        assert_eq!(u.factor, 1.0);
+        assert!(u.reason.contains("implausible"), "{}", u.reason);
+    }
 }
