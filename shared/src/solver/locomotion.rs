@@ -95,7 +95,9 @@ impl Locomotion {
         }
         if !analyses.iter().any(|a| a.kind == ClipKind::Grounded) {
             return Err(Error::Invalid(
-                "no grounded clip (idle) among the analyses; the solver needs one to stand still"
+                "no grounded clip (idle) among the analyses: the solver needs one to stand \
+                 still, and derives one only from a walk or run cycle (analysis::analyse_model); \
+                 the analysis says for each clip why it is not one"
                     .into(),
             ));
         }
