@@ -101,37 +101,42 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if args.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
     } else {
-        for w in &report.warnings {
-            eprintln!("warning: {w}");
-        }
-        println!(
-            "units: {} m per unit ({})",
-            report.units.factor, report.units.reason
-        );
-        println!("legs:");
-        for l in &report.legs {
-            println!(
-                "  {:<12} hip {:<20} ankle {:<20} toe {:<20} leg {:.3} m, foot {:.3} × {:.3} m{}",
-                l.name,
-                l.hip,
-                l.ankle,
-                l.toe,
-                l.leg_length_m,
-                l.foot_length_m,
-                l.foot_width_m,
-                if l.separate_foot {
-                    " (separate foot effector)"
-                } else {
-                    ""
-                }
-            );
-        }
-        println!("ground height {:.4} m\n", report.ground_height_m);
-        for c in &report.clips {
-            println!("{}", c.to_text());
-        }
+        print_text(&report);
     }
     Ok(())
+}
+
+/// The report as tables: warnings (to stderr), units, legs, one per clip.
+fn print_text(report: &Report) {
+    for w in &report.warnings {
+        eprintln!("warning: {w}");
+    }
+    println!(
+        "units: {} m per unit ({})",
+        report.units.factor, report.units.reason
+    );
+    println!("legs:");
+    for l in &report.legs {
+        println!(
+            "  {:<12} hip {:<20} ankle {:<20} toe {:<20} leg {:.3} m, foot {:.3} × {:.3} m{}",
+            l.name,
+            l.hip,
+            l.ankle,
+            l.toe,
+            l.leg_length_m,
+            l.foot_length_m,
+            l.foot_width_m,
+            if l.separate_foot {
+                " (separate foot effector)"
+            } else {
+                ""
+            }
+        );
+    }
+    println!("ground height {:.4} m\n", report.ground_height_m);
+    for c in &report.clips {
+        println!("{}", c.to_text());
+    }
 }
 
 /// The clips cut out of takes that loop or stand, as a model of their own.
