@@ -1,7 +1,8 @@
 //! `footfall bake` through the real binary: every eval scenario bakes to a
 //! file our importer reads back, bad names and numbers get clear errors,
 //! and the Khronos glTF validator finds nothing wrong with a baked file of
-//! each built-in character (and of a real third-party model).
+//! each built-in character (and of real third-party models, compressed
+//! ones among them).
 
 use footfall::{eval::ScenarioName, import::gltf::import_slice, Attachment};
 use footfall_tests::{data_path, footfall, scratch_dir, workspace_root};
@@ -222,6 +223,26 @@ fn baked_files_pass_the_khronos_validator() {
             "4",
         ],
     ));
+    // Compressed models in (meshopt, KTX2 texture): plain glTF out, the
+    // texture written as PNG.
+    for (model, name) in [
+        (
+            "quaternius_Mech_Leela.basisu_quantized.glb",
+            "leela-ktx2.glb",
+        ),
+        ("quaternius_UAL1_Standard.meshopt.glb", "ual1-meshopt.glb"),
+    ] {
+        let path = data_path(model);
+        let args = [
+            "--model",
+            path.to_str().unwrap(),
+            "--scenario",
+            "flat_native",
+            "--seconds",
+            "2",
+        ];
+        files.push(bake(&dir, name, &args));
+    }
     let out = Command::new("node")
         .arg(&script)
         .args(&files)
